@@ -55,7 +55,7 @@ impl<M> MaterialTable<M> {
     /// Add a material under a unique name; returns its id.
     pub fn add(&mut self, name: impl Into<String>, material: M) -> Result<MaterialId, CoreError> {
         let name = name.into();
-        if self.names.iter().any(|n| *n == name) {
+        if self.names.contains(&name) {
             return Err(CoreError::DuplicateMaterial(name));
         }
         let max = u16::MAX as usize;
