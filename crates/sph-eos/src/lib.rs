@@ -53,6 +53,7 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod consistency;
 mod error;
 mod fluid;
 pub mod library;

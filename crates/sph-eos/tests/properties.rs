@@ -1,158 +1,18 @@
 //! Property tests of the `EquationOfState` contract for every built-in EOS over its valid
 //! domain, Tillotson continuity across its regime boundaries, and the limits contract.
 //!
-//! Finite-difference tolerance: central differences with relative step δ = 1e-6 have
-//! truncation error ~ δ² κ³ (κ = log-derivative scale of P, at most ~10 over the sampled
-//! Tillotson states, so ≲ 1e-9) and round-off ~ ε_mach/δ ≈ 2e-10, both relative to the
-//! pressure scale S = |P| + ρ|∂P/∂ρ| + u_s|∂P/∂u|. The tolerance `FD_TOL` = 1e-6 (of S/ρ for
-//! ∂/∂ρ, S/u_s for ∂/∂u) leaves a margin of > 10³ over that error while any wrong analytic
-//! term (an O(1) relative error in one term) fails by orders of magnitude.
+//! The per-state checks and their finite-difference tolerance (FD_TOL = 1e-6 of the pressure
+//! scale, with reasoning) live in `sph_eos::consistency`, shared with third-party crates.
 
 use proptest::prelude::*;
+use sph_eos::consistency::{C2Rule, check_state};
 use sph_eos::{
     EquationOfState, GammaLawGas, Isothermal, LimitMode, Limited, MieGruneisen, Murnaghan,
     Polytropic, PressureLimits, StiffenedGas, Tillotson, TillotsonRegime, library,
 };
 
-const FD_TOL: f64 = 1e-6;
-const DELTA: f64 = 1e-6;
-
-/// How an EOS turns the thermodynamic c² = ∂P/∂ρ + (P/ρ²)∂P/∂u into its reported c².
-#[derive(Clone, Copy)]
-enum C2Rule {
-    MaxZero,
-    Abs,
-    Floor(f64),
-}
-
-impl C2Rule {
-    fn apply(self, c2: f64) -> f64 {
-        match self {
-            C2Rule::MaxZero => c2.max(0.0),
-            C2Rule::Abs => c2.abs(),
-            C2Rule::Floor(f) => c2.max(f),
-        }
-    }
-}
-
-/// All contract checks at one state. `u_s` is the EOS's energy scale (for steps and
-/// tolerances near u = 0); `energy_dependent` selects the inverse contract.
-fn check_contract(
-    eos: &dyn EquationOfState,
-    rho: f64,
-    u: f64,
-    u_s: f64,
-    rule: C2Rule,
-    energy_dependent: bool,
-) -> Result<(), TestCaseError> {
-    let p = eos.pressure(rho, u);
-    let dr = eos.dp_drho(rho, u);
-    let du = eos.dp_du(rho, u);
-    let c2 = eos.sound_speed_squared(rho, u);
-    let c = eos.sound_speed(rho, u);
-    let k = eos.bulk_modulus(rho, u);
-    let g = eos.gamma_effective(rho, u);
-    // Finite outputs, c² ≥ 0, K = ρc².
-    for (name, v) in [
-        ("P", p),
-        ("dP/drho", dr),
-        ("dP/du", du),
-        ("c2", c2),
-        ("c", c),
-        ("K", k),
-        ("gamma_eff", g),
-    ] {
-        prop_assert!(
-            v.is_finite(),
-            "{} not finite at rho={} u={}: {}",
-            name,
-            rho,
-            u,
-            v
-        );
-    }
-    prop_assert!(c2 >= 0.0);
-    prop_assert!((c * c - c2).abs() <= 1e-14 * c2.max(f64::MIN_POSITIVE));
-    prop_assert!((k - rho * c2).abs() <= 1e-15 * k.abs());
-
-    // Analytic derivatives against central differences.
-    let us = u.abs().max(u_s);
-    let hr = DELTA * rho;
-    let hu = DELTA * us;
-    let fd_r = (eos.pressure(rho + hr, u) - eos.pressure(rho - hr, u)) / (2.0 * hr);
-    let fd_u = (eos.pressure(rho, u + hu) - eos.pressure(rho, u - hu)) / (2.0 * hu);
-    let s = p.abs() + rho * dr.abs() + us * du.abs();
-    prop_assert!(
-        (fd_r - dr).abs() <= FD_TOL * s / rho,
-        "dP/drho: analytic {} vs FD {} at rho={} u={}",
-        dr,
-        fd_r,
-        rho,
-        u
-    );
-    prop_assert!(
-        (fd_u - du).abs() <= FD_TOL * s / us,
-        "dP/du: analytic {} vs FD {} at rho={} u={}",
-        du,
-        fd_u,
-        rho,
-        u
-    );
-    // c² = ∂P/∂ρ|_u + (P/ρ²)∂P/∂u|_ρ from the finite differences, through the EOS's rule.
-    let c2_fd = rule.apply(fd_r + p / (rho * rho) * fd_u);
-    let tol = FD_TOL * (s / rho + p.abs() / (rho * rho) * s / us);
-    prop_assert!(
-        (c2 - c2_fd).abs() <= tol,
-        "c2 {} vs FD {} at rho={} u={}",
-        c2,
-        c2_fd,
-        rho,
-        u
-    );
-
-    // Batched path agrees with the scalar one.
-    let (mut pb, mut cb) = ([0.0; 2], [0.0; 2]);
-    eos.evaluate(&[rho, rho], &[u, u], &mut pb, &mut cb);
-    prop_assert!((pb[0] - p).abs() <= 1e-14 * p.abs() && pb[1] == pb[0]);
-    prop_assert!((cb[0] - c).abs() <= 1e-14 * c);
-
-    // Inverse u(ρ, P(ρ, u)).
-    let inv = eos.specific_energy(rho, p);
-    if energy_dependent {
-        let u2 = inv.map_err(|e| TestCaseError::fail(e.to_string()))?;
-        prop_assert!(
-            (eos.pressure(rho, u2) - p).abs() <= 1e-12 * s,
-            "P(rho, u(rho, P)) != P at rho={} u={} (u2={})",
-            rho,
-            u,
-            u2
-        );
-        // ε = max(u, 0) EOS (Tillotson) map every u < 0 to the same state as u = 0.
-        let u_want = if eos.dp_du(rho, u) == 0.0 && u < 0.0 {
-            0.0
-        } else {
-            u
-        };
-        if (u2 - u_want).abs() > 1e-8 * us {
-            // Only allowed where P(ρ, ·) is not injective: then, by Rolle's theorem, ∂P/∂u
-            // changes sign between u and u2 (Tillotson basalt's blended region, see
-            // `tillotson_pressure_is_increasing_in_u_except_basalt_blend`).
-            let (a, b) = (u.min(u2), u.max(u2));
-            let turns = (0..=1000).any(|i| eos.dp_du(rho, a + (b - a) * i as f64 / 1000.0) <= 0.0);
-            prop_assert!(
-                turns,
-                "u {} -> {} at rho={} although P is increasing in u",
-                u,
-                u2,
-                rho
-            );
-        }
-    } else {
-        // Energy-independent contract: any u is valid, 0 is returned; a different P is an error.
-        prop_assert_eq!(inv, Ok(0.0));
-        prop_assert!(eos.specific_energy(rho, p + 1e-3 * (k + p.abs())).is_err());
-    }
-    Ok(())
+fn ok(r: Result<(), String>) -> Result<(), TestCaseError> {
+    r.map_err(TestCaseError::fail)
 }
 
 fn log_uniform(lo: f64, hi: f64) -> impl Strategy<Value = f64> {
@@ -160,13 +20,13 @@ fn log_uniform(lo: f64, hi: f64) -> impl Strategy<Value = f64> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(256))]
+    #![proptest_config(ProptestConfig::with_cases(1000))]
 
     #[test]
     fn gamma_law_contract(gamma in 1.01f64..3.0, rho in log_uniform(1e-4, 1e4),
                           u in log_uniform(1e-3, 1e8)) {
         let eos = GammaLawGas::new(gamma).unwrap();
-        check_contract(&eos, rho, u, 0.0, C2Rule::MaxZero, true)?;
+        ok(check_state(&eos, rho, u, 0.0, C2Rule::MaxZero, true))?;
         prop_assert_eq!(eos.ideal_gamma(), Some(gamma));
         prop_assert!((eos.gamma_effective(rho, u) - gamma).abs() < 1e-15);
     }
@@ -175,7 +35,7 @@ proptest! {
     fn stiffened_gas_contract(gamma in 1.1f64..7.0, p0 in 0.0f64..1e9,
                               rho in 1.0f64..3000.0, u in log_uniform(1.0, 1e7)) {
         let eos = StiffenedGas::new(gamma, p0).unwrap();
-        check_contract(&eos, rho, u, p0 / rho, C2Rule::MaxZero, true)?;
+        ok(check_state(&eos, rho, u, p0 / rho, C2Rule::MaxZero, true))?;
         // Closed form c² = γ(P + P0)/ρ (eq. 29, corrected sign), where it is positive.
         let want = (gamma * (eos.pressure(rho, u) + p0) / rho).max(0.0);
         prop_assert!((eos.sound_speed_squared(rho, u) - want).abs() <= 1e-12 * want.max(1.0));
@@ -185,13 +45,13 @@ proptest! {
     fn polytropic_contract(k in log_uniform(1e-3, 1e3), n in 0.5f64..5.0,
                            rho in log_uniform(1e-3, 1e3)) {
         let eos = Polytropic::new(k, n).unwrap();
-        check_contract(&eos, rho, 1.0, 1.0, C2Rule::MaxZero, false)?;
+        ok(check_state(&eos, rho, 1.0, 1.0, C2Rule::MaxZero, false))?;
     }
 
     #[test]
     fn isothermal_contract(k in log_uniform(1e-2, 1e8), rho in log_uniform(1e-3, 1e3)) {
         let eos = Isothermal::new(k).unwrap();
-        check_contract(&eos, rho, 1.0, 1.0, C2Rule::MaxZero, false)?;
+        ok(check_state(&eos, rho, 1.0, 1.0, C2Rule::MaxZero, false))?;
         prop_assert_eq!(eos.sound_speed_squared(rho, 0.0), k);
     }
 
@@ -199,7 +59,7 @@ proptest! {
     fn murnaghan_contract(rho0 in 500.0f64..10000.0, k in log_uniform(1e8, 1e12),
                           n in 1.0f64..10.0, eta in 0.6f64..1.6) {
         let eos = Murnaghan::new(rho0, k, n, 0.5, 2.0).unwrap();
-        check_contract(&eos, eta * rho0, 1.0, 1.0, C2Rule::MaxZero, false)?;
+        ok(check_state(&eos, eta * rho0, 1.0, 1.0, C2Rule::MaxZero, false))?;
     }
 
     #[test]
@@ -209,7 +69,7 @@ proptest! {
         let u_s = 1e6;
         let u = if f.abs() < 1e-3 { 1e-3 * u_s } else { f * 5.0 * u_s };
         let rho = eta * eos.params().rho0;
-        check_contract(&eos, rho, u, u_s, C2Rule::Abs, true)?;
+        ok(check_state(&eos, rho, u, u_s, C2Rule::Abs, true))?;
     }
 
     #[test]
@@ -234,7 +94,7 @@ proptest! {
         };
         let rho = eta * q.rho0;
         prop_assert_eq!(eos.regime(rho, u), want);
-        check_contract(&eos, rho, u, q.eps_iv, C2Rule::Floor(eos.c2_floor()), true)?;
+        ok(check_state(&eos, rho, u, q.eps_iv, C2Rule::Floor(eos.c2_floor()), true))?;
     }
 
     /// Tillotson P is continuous across ρ/ρ0 = 1, u = ε_iv and u = ε_cv: the jump over a
