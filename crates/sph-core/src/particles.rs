@@ -45,6 +45,7 @@ pub struct Particles<const D: usize> {
     id: Vec<u64>,
     stress: Option<Vec<SymTensor<D>>>,
     plastic_strain: Option<Vec<f64>>,
+    next_id: u64,
 }
 
 /// Simultaneous mutable access to every field of a [`Particles`] set.
@@ -110,6 +111,7 @@ impl<const D: usize> Particles<D> {
             id: Vec::with_capacity(n),
             stress: None,
             plastic_strain: None,
+            next_id: 0,
         }
     }
 
@@ -123,10 +125,11 @@ impl<const D: usize> Particles<D> {
         self.pos.is_empty()
     }
 
-    /// Append a particle; its id is the number of particles ever pushed before it (the
-    /// largest id so far plus one). Optional fields, if allocated, get zero entries.
+    /// Append a particle; its id is the number of particles ever pushed before it. Optional
+    /// fields, if allocated, get zero entries.
     pub fn push(&mut self, p: ParticleInit<D>) {
-        let id = self.id.iter().max().map_or(0, |m| m + 1);
+        let id = self.next_id;
+        self.next_id += 1;
         self.pos.push(p.pos);
         self.vel.push(p.vel);
         self.mass.push(p.mass);
@@ -141,6 +144,76 @@ impl<const D: usize> Particles<D> {
         if let Some(e) = &mut self.plastic_strain {
             e.push(0.0);
         }
+    }
+
+    /// Append an image of particle `owner` (a boundary ghost) at `pos` with velocity `vel`:
+    /// every other field, the id included, is copied from the owner, so ghosts never take a
+    /// fresh id.
+    pub fn push_image(&mut self, owner: usize, pos: Vector<D>, vel: Vector<D>) {
+        self.pos.push(pos);
+        self.vel.push(vel);
+        self.mass.push(self.mass[owner]);
+        self.rho.push(self.rho[owner]);
+        self.u.push(self.u[owner]);
+        self.h.push(self.h[owner]);
+        self.material.push(self.material[owner]);
+        self.id.push(self.id[owner]);
+        if let Some(s) = &mut self.stress {
+            s.push(s[owner]);
+        }
+        if let Some(e) = &mut self.plastic_strain {
+            e.push(e[owner]);
+        }
+    }
+
+    /// Keep the first `n` particles (drops boundary ghosts appended after the real ones).
+    pub fn truncate(&mut self, n: usize) {
+        self.pos.truncate(n);
+        self.vel.truncate(n);
+        self.mass.truncate(n);
+        self.rho.truncate(n);
+        self.u.truncate(n);
+        self.h.truncate(n);
+        self.material.truncate(n);
+        self.id.truncate(n);
+        if let Some(s) = &mut self.stress {
+            s.truncate(n);
+        }
+        if let Some(e) = &mut self.plastic_strain {
+            e.truncate(n);
+        }
+    }
+
+    /// Remove the particles whose `keep` flag is false (outflow), preserving the order of
+    /// the others. `keep.len()` must equal `len()`.
+    pub fn retain(&mut self, keep: &[bool]) -> Result<(), CoreError> {
+        if keep.len() != self.len() {
+            return Err(CoreError::LengthMismatch {
+                field: "keep",
+                expected: self.len(),
+                found: keep.len(),
+            });
+        }
+        let perm: Vec<usize> = (0..self.len()).filter(|&i| keep[i]).collect();
+        fn gather<T: Copy>(v: &mut Vec<T>, perm: &[usize]) {
+            let out: Vec<T> = perm.iter().map(|&p| v[p]).collect();
+            *v = out;
+        }
+        gather(&mut self.pos, &perm);
+        gather(&mut self.vel, &perm);
+        gather(&mut self.mass, &perm);
+        gather(&mut self.rho, &perm);
+        gather(&mut self.u, &perm);
+        gather(&mut self.h, &perm);
+        gather(&mut self.material, &perm);
+        gather(&mut self.id, &perm);
+        if let Some(s) = &mut self.stress {
+            gather(s, &perm);
+        }
+        if let Some(e) = &mut self.plastic_strain {
+            gather(e, &perm);
+        }
+        Ok(())
     }
 
     accessors! {
@@ -451,6 +524,23 @@ mod tests {
         assert_eq!(p.stress().unwrap().len(), 6);
         assert_eq!(p.plastic_strain().unwrap().len(), 6);
         assert_eq!(p.id()[5], 5);
+    }
+
+    #[test]
+    fn images_copy_the_owner_and_truncate_removes_them() {
+        let mut p = cloud(3);
+        p.push_image(1, Vector::<3>::new(9.0, 9.0, 9.0), Vector::<3>::zeros());
+        assert_eq!(p.len(), 4);
+        assert_eq!(p.id()[3], p.id()[1]);
+        assert_eq!(p.rho()[3], p.rho()[1]);
+        p.truncate(3);
+        assert_eq!(p, cloud(3));
+        // A new particle after images still gets a fresh id.
+        p.push(cloudless());
+        assert_eq!(p.id()[3], 3);
+        p.retain(&[true, false, true, true]).unwrap();
+        assert_eq!(p.id(), &[0, 2, 3]);
+        assert!(p.retain(&[true]).is_err());
     }
 
     fn cloudless() -> ParticleInit<3> {

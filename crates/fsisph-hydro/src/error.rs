@@ -1,0 +1,55 @@
+use thiserror::Error;
+
+/// Errors raised while evaluating the hydrodynamics.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum HydroError {
+    /// A field became NaN or infinite.
+    #[error("non-finite {field} at particle {index} (id {id}, material `{material}`): {value}")]
+    NonFinite {
+        /// Field name.
+        field: &'static str,
+        /// Particle index.
+        index: usize,
+        /// Stable particle id.
+        id: u64,
+        /// Material name.
+        material: String,
+        /// Offending value.
+        value: f64,
+    },
+    /// A density or smoothing length is not positive.
+    #[error("non-positive {field} at particle {index} (id {id}): {value}")]
+    NonPositive {
+        /// Field name.
+        field: &'static str,
+        /// Particle index.
+        index: usize,
+        /// Stable particle id.
+        id: u64,
+        /// Offending value.
+        value: f64,
+    },
+    /// The formulation cannot handle a material (e.g. PSPH with a non-ideal EOS).
+    #[error("formulation `{formulation}` cannot use material `{material}`: {reason}")]
+    UnsupportedMaterial {
+        /// Formulation name.
+        formulation: &'static str,
+        /// Material name.
+        material: String,
+        /// Why.
+        reason: String,
+    },
+    /// A configuration value is out of range.
+    #[error("`{key}` = {value} is outside the allowed range {allowed}")]
+    OutOfRange {
+        /// Parameter name.
+        key: &'static str,
+        /// Value given.
+        value: f64,
+        /// Allowed range.
+        allowed: &'static str,
+    },
+    /// An error from the core data structures.
+    #[error(transparent)]
+    Core(#[from] sph_core::CoreError),
+}

@@ -1,0 +1,39 @@
+//! # fsisph-hydro
+//!
+//! The [`Formulation`] trait every hydrodynamics formulation implements, the shared
+//! pair-loop engine ([`PairGeometry`]), artificial viscosity ([`MonaghanGingold`],
+//! [`LimitedMonaghanGingold`]), the ideal-h smoothing update ([`IdealH`]) and classic SPH
+//! ([`ClassicSph`]).
+//!
+//! Sign conventions (spec §0): r_ij = r_i − r_j, v_ij = v_i − v_j, and both kernel gradients
+//! ∇W_i (with h_i) and ∇W_j (with h_j) are gradients with respect to r_i, pointing from i
+//! towards j.
+//!
+//! ```
+//! use fsisph_hydro::{ClassicSph, Formulation, LimitedMonaghanGingold, MonaghanGingold, SphConfig};
+//! use sph_kernels::WendlandC4;
+//! let q = LimitedMonaghanGingold::new(MonaghanGingold::default(), 4.0);
+//! let sph = ClassicSph::<3, _, _>::new(WendlandC4, q, SphConfig::default());
+//! assert_eq!(sph.name(), "sph");
+//! ```
+
+mod engine;
+mod error;
+mod formulation;
+mod material;
+mod smoothing;
+mod sph;
+mod viscosity;
+
+pub use engine::{Pair, PairGeometry, par_fill, pow_d};
+pub use error::HydroError;
+pub use formulation::{
+    Derivatives, DtVote, Formulation, GhostMap, HydroSystem, Thermo, owen_weight,
+};
+pub use material::{DensityUpdate, Material, Materials, check_finite, evaluate_eos};
+pub use smoothing::{IdealH, SmoothingConfig};
+pub use sph::{ClassicSph, SphConfig, particle_dt_vote};
+pub use viscosity::{
+    ArtificialViscosity, LimitedMonaghanGingold, MonaghanGingold, ViscosityPair, ViscousTerms,
+    balsara, curl_magnitude,
+};

@@ -1,0 +1,366 @@
+//! Artificial viscosity (spec §2), coefficients in the reference code's convention.
+//!
+//! With h the kernel support radius for Wendland kernels (sph-kernels convention), the paper's
+//! α = 0.25, β = 0.5 are `c_l = 0.25`, `c_q = 0.5` here, exactly as in the paper and the
+//! reference code; the textbook values for h_textbook = support/2 are α = 2 c_l, β = 4 c_q
+//! (spec §2.3).
+
+use serde::{Deserialize, Serialize};
+use sph_core::{Dim, Dimension, Tensor, Vector};
+
+/// Inputs for one pair, seen from i. Per-particle values for SPH and PSPH.
+#[derive(Debug, Clone, Copy)]
+pub struct ViscosityPair<'a, const D: usize> {
+    /// r_i − r_j.
+    pub r_ij: Vector<D>,
+    /// v_i − v_j.
+    pub v_ij: Vector<D>,
+    /// Smoothing lengths.
+    pub h_i: f64,
+    /// Smoothing length of j.
+    pub h_j: f64,
+    /// Densities.
+    pub rho_i: f64,
+    /// Density of j.
+    pub rho_j: f64,
+    /// Sound speeds.
+    pub c_i: f64,
+    /// Sound speed of j.
+    pub c_j: f64,
+    /// Balsara factors B_i, B_j (1 when the switch is off).
+    pub balsara_i: f64,
+    /// Balsara factor of j.
+    pub balsara_j: f64,
+    /// Velocity gradients (the lagged copy, spec §2.2), for the limiter.
+    pub grad_v_i: &'a Tensor<D>,
+    /// Velocity gradient of j.
+    pub grad_v_j: &'a Tensor<D>,
+}
+
+/// Viscous terms of a pair: Π_i = e_i/ρ_i and Π_j = e_j/ρ_j (units of P/ρ², spec §2.1).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ViscousTerms {
+    /// Π_i.
+    pub pi_i: f64,
+    /// Π_j.
+    pub pi_j: f64,
+}
+
+/// An artificial viscosity. Implementations must be symmetric: evaluating the pair from j
+/// (all i/j inputs swapped, r_ij and v_ij negated) gives `pi_i` and `pi_j` swapped, bitwise.
+///
+/// ```
+/// use fsisph_hydro::{ArtificialViscosity, MonaghanGingold, ViscosityPair};
+/// use sph_core::{Tensor, Vector};
+/// let q = MonaghanGingold { c_l: 0.25, c_q: 0.5, balsara: false, epsilon2: 1e-2 };
+/// let zero = Tensor::<1>::zeros();
+/// let approaching = ViscosityPair {
+///     r_ij: Vector::<1>::new(0.1), v_ij: Vector::<1>::new(-1.0), h_i: 0.4, h_j: 0.4,
+///     rho_i: 1.0, rho_j: 1.0, c_i: 1.0, c_j: 1.0, balsara_i: 1.0, balsara_j: 1.0,
+///     grad_v_i: &zero, grad_v_j: &zero,
+/// };
+/// assert!(q.pair(&approaching).pi_i > 0.0);
+/// let receding = ViscosityPair { v_ij: Vector::<1>::new(1.0), ..approaching };
+/// assert_eq!(q.pair(&receding).pi_i, 0.0);
+/// ```
+pub trait ArtificialViscosity<const D: usize>: Send + Sync + Clone + std::fmt::Debug {
+    /// Name for logs and reports.
+    fn name(&self) -> &'static str;
+    /// The viscous terms of a pair.
+    fn pair(&self, p: &ViscosityPair<'_, D>) -> ViscousTerms;
+    /// True if the Balsara switch is on (the hydro then computes B from ∇v).
+    fn uses_balsara(&self) -> bool;
+    /// ε² in the Balsara denominator and in μ (spec §2.1; reference default 1e-2).
+    fn epsilon2(&self) -> f64;
+}
+
+/// Monaghan–Gingold viscosity (spec §2.1), optionally with the Balsara shear switch.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MonaghanGingold {
+    /// Linear coefficient C_l (paper α = 0.25).
+    pub c_l: f64,
+    /// Quadratic coefficient C_q (paper β = 0.5).
+    pub c_q: f64,
+    /// Balsara switch on/off.
+    pub balsara: bool,
+    /// ε² (reference default 1e-2).
+    pub epsilon2: f64,
+}
+
+impl Default for MonaghanGingold {
+    /// The paper's coefficients: C_l = 0.25, C_q = 0.5 with the Balsara switch (spec §2.3).
+    fn default() -> Self {
+        Self {
+            c_l: 0.25,
+            c_q: 0.5,
+            balsara: true,
+            epsilon2: 1e-2,
+        }
+    }
+}
+
+/// μ = h v·r/(r² + ε²h²) (spec §2.1: v_ij·η/(|η|² + ε²) with η = r/h).
+#[inline(always)]
+fn mu(vr: f64, r2: f64, h: f64, eps2: f64) -> f64 {
+    h * vr / (r2 + eps2 * h * h)
+}
+
+#[inline(always)]
+fn e_term(c_l: f64, c_q: f64, c: f64, mu: f64) -> f64 {
+    let m = mu.min(0.0);
+    -c_l * c * m + c_q * m * m
+}
+
+impl MonaghanGingold {
+    #[inline(always)]
+    fn terms<const D: usize>(&self, p: &ViscosityPair<'_, D>, v_ij: &Vector<D>) -> ViscousTerms {
+        let vr = v_ij.dot(&p.r_ij);
+        if vr >= 0.0 {
+            return ViscousTerms::default();
+        }
+        let r2 = p.r_ij.norm_squared();
+        // f_B = ½(B_i + B_j): symmetric in i and j (spec §2.1).
+        let fb = 0.5 * (p.balsara_i + p.balsara_j);
+        let (cl, cq) = (fb * self.c_l, fb * self.c_q);
+        let mu_i = mu(vr, r2, p.h_i, self.epsilon2);
+        let mu_j = mu(vr, r2, p.h_j, self.epsilon2);
+        ViscousTerms {
+            pi_i: e_term(cl, cq, p.c_i, mu_i) / p.rho_i,
+            pi_j: e_term(cl, cq, p.c_j, mu_j) / p.rho_j,
+        }
+    }
+}
+
+impl<const D: usize> ArtificialViscosity<D> for MonaghanGingold {
+    fn name(&self) -> &'static str {
+        "monaghan-gingold"
+    }
+    #[inline]
+    fn pair(&self, p: &ViscosityPair<'_, D>) -> ViscousTerms {
+        self.terms(p, &p.v_ij)
+    }
+    fn uses_balsara(&self) -> bool {
+        self.balsara
+    }
+    fn epsilon2(&self) -> f64 {
+        self.epsilon2
+    }
+}
+
+/// Limited Monaghan–Gingold (spec §2.2): the velocities are reconstructed linearly to the pair
+/// mid-point with a van Leer limiter, so the viscosity vanishes in smooth (linear) flow.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimitedMonaghanGingold {
+    /// The underlying viscosity.
+    pub base: MonaghanGingold,
+    /// Particles per smoothing length of the scene, for the proximity fold (spec §2.2).
+    pub n_per_h: f64,
+    /// etaCritFrac (default 1.0).
+    pub eta_crit_frac: f64,
+    /// etaFoldFrac (default 0.2).
+    pub eta_fold_frac: f64,
+}
+
+impl LimitedMonaghanGingold {
+    /// The reference defaults (etaCritFrac 1, etaFoldFrac 0.2) around `base`.
+    pub fn new(base: MonaghanGingold, n_per_h: f64) -> Self {
+        Self {
+            base,
+            n_per_h,
+            eta_crit_frac: 1.0,
+            eta_fold_frac: 0.2,
+        }
+    }
+}
+
+/// Van Leer limiter VL(x) = 4x/(1+x)² for x > 0, else 0.
+#[inline(always)]
+fn van_leer(x: f64) -> f64 {
+    if x > 0.0 {
+        4.0 * x / ((1.0 + x) * (1.0 + x))
+    } else {
+        0.0
+    }
+}
+
+impl<const D: usize> ArtificialViscosity<D> for LimitedMonaghanGingold {
+    fn name(&self) -> &'static str {
+        "limited-monaghan-gingold"
+    }
+    #[inline]
+    fn pair(&self, p: &ViscosityPair<'_, D>) -> ViscousTerms {
+        // Half separation x_ij = ½ r_ij; quadratic forms are invariant under r -> −r, so the
+        // limiter is the same seen from either particle.
+        let x = p.r_ij * 0.5;
+        let gi = (p.grad_v_i * x).dot(&x);
+        let gj = (p.grad_v_j * x).dot(&x);
+        let ri = gi / (gj.signum() * gj.abs().max(1e-30));
+        let rj = gj / (gi.signum() * gi.abs().max(1e-30));
+        let mut phi = van_leer(ri.min(rj));
+        let r = p.r_ij.norm();
+        let q_min = (r / p.h_i).min(r / p.h_j);
+        let q_crit = self.eta_crit_frac / self.n_per_h;
+        let q_fold = self.eta_fold_frac / self.n_per_h;
+        if q_min < q_crit {
+            let z = (q_min - q_crit) / q_fold;
+            phi *= (-z * z).exp();
+        }
+        // v_i' = v_i − φ L_i x, v_j' = v_j + φ L_j x.
+        let v = p.v_ij - (p.grad_v_i * x + p.grad_v_j * x) * phi;
+        self.base.terms(p, &v)
+    }
+    fn uses_balsara(&self) -> bool {
+        self.base.balsara
+    }
+    fn epsilon2(&self) -> f64 {
+        self.base.epsilon2
+    }
+}
+
+/// Balsara factor B = |∇·v| / (|∇·v| + |∇×v| + ε² c/h) from a velocity gradient (spec §2.1).
+pub fn balsara<const D: usize>(grad_v: &Tensor<D>, c: f64, h: f64, epsilon2: f64) -> f64
+where
+    Dim<D>: Dimension<D>,
+{
+    let div = grad_v.trace().abs();
+    let curl = curl_magnitude(grad_v);
+    let denom = div + curl + epsilon2 * c.max(1e-10) / h;
+    div / denom
+}
+
+/// |∇×v| from (∇v)_ab = ∂v_a/∂x_b: 0 in 1-D, |∂v_y/∂x − ∂v_x/∂y| in 2-D, the vector norm in 3-D.
+pub fn curl_magnitude<const D: usize>(g: &Tensor<D>) -> f64 {
+    match D {
+        2 => (g[(1, 0)] - g[(0, 1)]).abs(),
+        3 => {
+            let cx = g[(2, 1)] - g[(1, 2)];
+            let cy = g[(0, 2)] - g[(2, 0)];
+            let cz = g[(1, 0)] - g[(0, 1)];
+            (cx * cx + cy * cy + cz * cz).sqrt()
+        }
+        _ => 0.0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn pair_from_j<'a, const D: usize>(p: &ViscosityPair<'a, D>) -> ViscosityPair<'a, D> {
+        ViscosityPair {
+            r_ij: -p.r_ij,
+            v_ij: -p.v_ij,
+            h_i: p.h_j,
+            h_j: p.h_i,
+            rho_i: p.rho_j,
+            rho_j: p.rho_i,
+            c_i: p.c_j,
+            c_j: p.c_i,
+            balsara_i: p.balsara_j,
+            balsara_j: p.balsara_i,
+            grad_v_i: p.grad_v_j,
+            grad_v_j: p.grad_v_i,
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+        #[test]
+        fn viscosity_is_symmetric_bitwise(
+            r in prop::array::uniform2(-1.0f64..1.0), v in prop::array::uniform2(-3.0f64..3.0),
+            h in prop::array::uniform2(0.1f64..2.0), rho in prop::array::uniform2(0.1f64..10.0),
+            c in prop::array::uniform2(0.1f64..10.0), g in prop::array::uniform4(-2.0f64..2.0),
+            g2 in prop::array::uniform4(-2.0f64..2.0), b in prop::array::uniform2(0.0f64..1.0),
+        ) {
+            let gi = Tensor::<2>::new(g[0], g[1], g[2], g[3]);
+            let gj = Tensor::<2>::new(g2[0], g2[1], g2[2], g2[3]);
+            let p = ViscosityPair {
+                r_ij: Vector::<2>::new(r[0], r[1]), v_ij: Vector::<2>::new(v[0], v[1]),
+                h_i: h[0], h_j: h[1], rho_i: rho[0], rho_j: rho[1], c_i: c[0], c_j: c[1],
+                balsara_i: b[0], balsara_j: b[1], grad_v_i: &gi, grad_v_j: &gj,
+            };
+            let q = MonaghanGingold::default();
+            let lim = LimitedMonaghanGingold::new(q, 4.0);
+            for (a, bb) in [
+                (ArtificialViscosity::<2>::pair(&q, &p), ArtificialViscosity::<2>::pair(&q, &pair_from_j(&p))),
+                (ArtificialViscosity::<2>::pair(&lim, &p), ArtificialViscosity::<2>::pair(&lim, &pair_from_j(&p))),
+            ] {
+                prop_assert_eq!(a.pi_i.to_bits(), bb.pi_j.to_bits());
+                prop_assert_eq!(a.pi_j.to_bits(), bb.pi_i.to_bits());
+                prop_assert!(a.pi_i >= 0.0 && a.pi_j >= 0.0);
+            }
+        }
+    }
+
+    #[test]
+    fn limiter_switches_off_in_linear_flow() {
+        // Uniform compression v = −x: ∇v = −1 everywhere, so the reconstructed velocities
+        // at the mid-point agree and the limited viscosity vanishes, while the plain one does not.
+        let g = Tensor::<1>::new(-1.0);
+        let p = ViscosityPair {
+            r_ij: Vector::<1>::new(0.1),
+            v_ij: Vector::<1>::new(-0.1),
+            h_i: 0.4,
+            h_j: 0.4,
+            rho_i: 1.0,
+            rho_j: 1.0,
+            c_i: 1.0,
+            c_j: 1.0,
+            balsara_i: 1.0,
+            balsara_j: 1.0,
+            grad_v_i: &g,
+            grad_v_j: &g,
+        };
+        let q = MonaghanGingold {
+            balsara: false,
+            ..Default::default()
+        };
+        let lim = LimitedMonaghanGingold::new(q, 4.0);
+        assert!(ArtificialViscosity::<1>::pair(&q, &p).pi_i > 0.0);
+        assert!(ArtificialViscosity::<1>::pair(&lim, &p).pi_i.abs() < 1e-30);
+    }
+
+    #[test]
+    fn monaghan_gingold_matches_hand_calculation() {
+        // μ = h v·r/(r² + ε² h²) = 0.4·(−0.1)/(0.01 + 0.0016) ; e = −C_l c μ + C_q μ².
+        let z = Tensor::<1>::zeros();
+        let p = ViscosityPair {
+            r_ij: Vector::<1>::new(0.1),
+            v_ij: Vector::<1>::new(-1.0),
+            h_i: 0.4,
+            h_j: 0.4,
+            rho_i: 2.0,
+            rho_j: 2.0,
+            c_i: 3.0,
+            c_j: 3.0,
+            balsara_i: 1.0,
+            balsara_j: 1.0,
+            grad_v_i: &z,
+            grad_v_j: &z,
+        };
+        let q = MonaghanGingold {
+            c_l: 0.25,
+            c_q: 0.5,
+            balsara: false,
+            epsilon2: 1e-2,
+        };
+        let mu: f64 = 0.4 * -0.1 / (0.01 + 1e-2 * 0.16);
+        let e = -0.25 * 3.0 * mu + 0.5 * mu * mu;
+        approx::assert_relative_eq!(
+            ArtificialViscosity::<1>::pair(&q, &p).pi_i,
+            e / 2.0,
+            max_relative = 1e-14
+        );
+    }
+
+    #[test]
+    fn balsara_is_one_in_pure_compression_and_small_in_shear() {
+        let compress = Tensor::<2>::new(-1.0, 0.0, 0.0, -1.0);
+        let shear = Tensor::<2>::new(0.0, 1.0, -1.0, 0.0);
+        assert!(balsara(&compress, 1e-6, 1.0, 1e-2) > 0.999);
+        assert!(balsara(&shear, 1e-6, 1.0, 1e-2) < 1e-6);
+    }
+}
