@@ -237,6 +237,14 @@ pub trait Formulation<const D: usize>: Send + Sync {
         out: &mut [f64],
     );
 
+    /// The formulation's private state that later steps depend on (e.g. the lagged velocity
+    /// gradient of the viscosity), flattened, for bitwise-identical restarts.
+    fn save_state(&self) -> Vec<f64>;
+
+    /// Restore what [`Formulation::save_state`] returned (an empty slice resets to the state of
+    /// a fresh formulation).
+    fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError>;
+
     /// Largest stable time step for this formulation (CFL factor included).
     fn dt_vote(
         &self,

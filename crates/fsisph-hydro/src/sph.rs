@@ -430,6 +430,42 @@ where
             });
     }
 
+    fn save_state(&self) -> Vec<f64> {
+        // Layout: [n_lag, n_next, lag tensors..., next tensors...] (column-major entries).
+        let mut out = vec![self.grad_v_lag.len() as f64, self.grad_v_next.len() as f64];
+        for t in self.grad_v_lag.iter().chain(&self.grad_v_next) {
+            out.extend_from_slice(t.as_slice());
+        }
+        out
+    }
+
+    fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError> {
+        self.grad_v_lag.clear();
+        self.grad_v_next.clear();
+        if data.is_empty() {
+            return Ok(());
+        }
+        let bad = || HydroError::OutOfRange {
+            key: "formulation state",
+            value: data.len() as f64,
+            allowed: "the layout written by save_state",
+        };
+        if data.len() < 2 {
+            return Err(bad());
+        }
+        let (n_lag, n_next) = (data[0] as usize, data[1] as usize);
+        let dd = D * D;
+        if data.len() != 2 + (n_lag + n_next) * dd {
+            return Err(bad());
+        }
+        let mut chunks = data[2..]
+            .chunks_exact(dd)
+            .map(Tensor::<D>::from_column_slice);
+        self.grad_v_lag.extend(chunks.by_ref().take(n_lag));
+        self.grad_v_next.extend(chunks);
+        Ok(())
+    }
+
     fn dt_vote(
         &self,
         sys: &HydroSystem<'_, D>,

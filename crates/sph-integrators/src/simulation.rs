@@ -1,0 +1,812 @@
+//! The time-step driver: predictor–corrector midpoint RK2 (the reference code's
+//! CheapSynchronousRK2, spec §4.1) and leapfrog kick–drift–kick, both with the compatible
+//! energy update (Owen 2014) so that total energy is conserved to round-off.
+
+use crate::packages::{BodyForce, ReflectingWall};
+use fsisph_hydro::{
+    Derivatives, DtVote, Formulation, GhostMap, HydroError, HydroSystem, Materials, Thermo,
+    evaluate_eos,
+};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use sph_core::{Dim, Dimension, Particles, Vector};
+use sph_neighbors::{Domain, NeighborError, NeighborSearch, VerletList};
+use thiserror::Error;
+
+/// Which integrator advances the state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum IntegratorKind {
+    /// Predictor–corrector midpoint RK2 with one derivative evaluation per step (spec §4.1).
+    #[default]
+    Rk2,
+    /// Leapfrog kick–drift–kick, one evaluation per step.
+    LeapfrogKdk,
+}
+
+/// Integrator settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IntegratorConfig {
+    /// Integrator.
+    pub kind: IntegratorKind,
+    /// CFL factor multiplying every time-step criterion (spec §4.3; reference 0.25 for SPH).
+    pub cfl: f64,
+    /// Largest allowed growth of Δt from one step to the next (reference default 2).
+    pub dt_growth: f64,
+    /// Smallest allowed Δt; a step that needs less is an error.
+    pub dt_min: f64,
+    /// Largest allowed Δt.
+    pub dt_max: f64,
+    /// Δt of the first step's growth limit (the first step is min(vote, dt_initial)).
+    pub dt_initial: f64,
+    /// Compatible energy update (on by default).
+    pub compatible_energy: bool,
+    /// Verlet skin as a fraction of the largest support radius (0 rebuilds every time).
+    pub skin_fraction: f64,
+}
+
+impl Default for IntegratorConfig {
+    fn default() -> Self {
+        Self {
+            kind: IntegratorKind::Rk2,
+            cfl: 0.25,
+            dt_growth: 2.0,
+            dt_min: 0.0,
+            dt_max: f64::INFINITY,
+            dt_initial: f64::INFINITY,
+            compatible_energy: true,
+            skin_fraction: 0.1,
+        }
+    }
+}
+
+/// Errors of the driver.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum IntegratorError {
+    /// The hydro stopped (non-finite state, unsupported material, ...).
+    #[error("step {step}, t = {time}: {source}")]
+    Hydro {
+        /// Step number.
+        step: u64,
+        /// Simulation time.
+        time: f64,
+        /// The cause.
+        source: HydroError,
+    },
+    /// The neighbour search rejected the state (NaN position, particle outside a periodic box).
+    #[error("step {step}, t = {time}: neighbour search: {source}")]
+    Neighbors {
+        /// Step number.
+        step: u64,
+        /// Simulation time.
+        time: f64,
+        /// The cause.
+        source: NeighborError,
+    },
+    /// The time step fell below `dt_min` or is not positive.
+    #[error(
+        "step {step}, t = {time}: time step {dt} below the minimum {dt_min} ({reason} at particle {particle})"
+    )]
+    TimeStepCollapse {
+        /// Step number.
+        step: u64,
+        /// Simulation time.
+        time: f64,
+        /// Proposed step.
+        dt: f64,
+        /// Minimum.
+        dt_min: f64,
+        /// Criterion.
+        reason: &'static str,
+        /// Particle.
+        particle: usize,
+    },
+    /// A configuration value is out of range.
+    #[error("`{key}` = {value} is outside the allowed range {allowed}")]
+    Config {
+        /// Key.
+        key: &'static str,
+        /// Value.
+        value: f64,
+        /// Allowed range.
+        allowed: &'static str,
+    },
+    /// A checkpoint does not fit this simulation.
+    #[error("checkpoint does not match the simulation: {0}")]
+    Checkpoint(String),
+}
+
+/// What one step did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepInfo {
+    /// Step taken.
+    pub dt: f64,
+    /// The criterion that limited it.
+    pub vote: DtVote,
+    /// Whether the neighbour table was rebuilt during the step.
+    pub rebuilt_neighbors: usize,
+}
+
+/// The integrator's own state, everything a bitwise restart needs besides the particles.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IntegratorState<const D: usize> {
+    /// Simulation time.
+    pub time: f64,
+    /// Steps taken.
+    pub step: u64,
+    /// Last step size.
+    pub dt_last: f64,
+    /// Derivatives of the last evaluation.
+    pub derivs: Derivatives<D>,
+    /// du/dt applied in the last update (compatible form).
+    pub dudt_used: Vec<f64>,
+    /// Velocities of the last evaluation's state (leapfrog).
+    pub v_eval: Vec<Vector<D>>,
+    /// Leapfrog: u of the last evaluation's state (for its pressures).
+    pub u_eval: Vec<f64>,
+    /// The formulation's private state (lagged fields).
+    pub formulation: Vec<f64>,
+    /// True once the initial evaluation has been done.
+    pub initialized: bool,
+}
+
+/// The system view built from the simulation's fields (a macro so that the formulation can be
+/// borrowed mutably beside it).
+macro_rules! system {
+    ($s:expr) => {
+        HydroSystem {
+            particles: &$s.particles,
+            n_real: $s.n_real,
+            ghosts: &$s.ghosts,
+            neighbors: $s.search.list(),
+            domain: &$s.domain,
+            materials: &$s.materials,
+        }
+    };
+}
+
+/// A running simulation: particles, materials, formulation, neighbour search and packages.
+pub struct Simulation<const D: usize, F, S> {
+    particles: Particles<D>,
+    n_real: usize,
+    ghosts: GhostMap,
+    thermo: Thermo,
+    state: IntegratorState<D>,
+    formulation: F,
+    search: VerletList<D, S>,
+    domain: Domain<D>,
+    materials: Materials,
+    walls: Vec<ReflectingWall>,
+    forces: Vec<Box<dyn BodyForce<D>>>,
+    config: IntegratorConfig,
+    radii: Vec<f64>,
+    rebuilds: usize,
+}
+
+impl<const D: usize, F: Formulation<D>, S: NeighborSearch<D>> Simulation<D, F, S>
+where
+    Dim<D>: Dimension<D>,
+{
+    /// A simulation of `particles` (all real). Checks the particles and the configuration.
+    pub fn new(
+        particles: Particles<D>,
+        materials: Materials,
+        domain: Domain<D>,
+        formulation: F,
+        search: S,
+        config: IntegratorConfig,
+    ) -> Result<Self, IntegratorError> {
+        let bad = |key, value, allowed| {
+            Err(IntegratorError::Config {
+                key,
+                value,
+                allowed,
+            })
+        };
+        if !(config.cfl > 0.0 && config.cfl <= 1.0) {
+            return bad("cfl", config.cfl, "(0, 1]");
+        }
+        if !(config.dt_growth >= 1.0) || !config.dt_growth.is_finite() {
+            return bad("dt_growth", config.dt_growth, "[1, inf)");
+        }
+        if !(config.dt_min >= 0.0) || !(config.dt_max > config.dt_min) {
+            return bad("dt_max", config.dt_max, "(dt_min, inf]");
+        }
+        if !(config.dt_initial > 0.0) {
+            return bad("dt_initial", config.dt_initial, "(0, inf]");
+        }
+        if !(config.skin_fraction >= 0.0 && config.skin_fraction.is_finite()) {
+            return bad("skin_fraction", config.skin_fraction, "[0, inf)");
+        }
+        particles.validate().map_err(|e| IntegratorError::Hydro {
+            step: 0,
+            time: 0.0,
+            source: e.into(),
+        })?;
+        materials
+            .check_ids(particles.material())
+            .map_err(|e| IntegratorError::Hydro {
+                step: 0,
+                time: 0.0,
+                source: e.into(),
+            })?;
+        let n = particles.len();
+        let extent = formulation.kernel_extent();
+        let h_max = particles.h().iter().copied().fold(0.0, f64::max);
+        let skin = config.skin_fraction * extent * h_max;
+        let search = VerletList::new(search, skin).map_err(|e| IntegratorError::Neighbors {
+            step: 0,
+            time: 0.0,
+            source: e,
+        })?;
+        Ok(Self {
+            particles,
+            n_real: n,
+            ghosts: GhostMap::default(),
+            thermo: Thermo::default(),
+            state: IntegratorState {
+                time: 0.0,
+                step: 0,
+                dt_last: config.dt_initial,
+                derivs: Derivatives::zeros(n),
+                dudt_used: vec![0.0; n],
+                v_eval: Vec::new(),
+                u_eval: Vec::new(),
+                formulation: Vec::new(),
+                initialized: false,
+            },
+            formulation,
+            search,
+            domain,
+            materials,
+            walls: Vec::new(),
+            forces: Vec::new(),
+            config,
+            radii: Vec::new(),
+            rebuilds: 0,
+        })
+    }
+
+    /// Add a reflecting wall (mirror ghosts).
+    pub fn add_wall(&mut self, wall: ReflectingWall) {
+        self.walls.push(wall);
+    }
+
+    /// Add a body force.
+    pub fn add_body_force(&mut self, force: Box<dyn BodyForce<D>>) {
+        self.forces.push(force);
+    }
+
+    /// Simulation time.
+    pub fn time(&self) -> f64 {
+        self.state.time
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.state.step
+    }
+
+    /// Number of real particles.
+    pub fn n_real(&self) -> usize {
+        self.n_real
+    }
+
+    /// All particles; entries `n_real()..` are boundary ghosts.
+    pub fn particles(&self) -> &Particles<D> {
+        &self.particles
+    }
+
+    /// The real particles only (a copy without ghosts).
+    pub fn real_particles(&self) -> Particles<D> {
+        let mut p = self.particles.clone();
+        p.truncate(self.n_real);
+        p
+    }
+
+    /// Materials.
+    pub fn materials(&self) -> &Materials {
+        &self.materials
+    }
+
+    /// The formulation.
+    pub fn formulation(&self) -> &F {
+        &self.formulation
+    }
+
+    /// The domain.
+    pub fn domain(&self) -> &Domain<D> {
+        &self.domain
+    }
+
+    /// Derivatives of the last evaluation.
+    pub fn derivatives(&self) -> &Derivatives<D> {
+        &self.state.derivs
+    }
+
+    /// Number of neighbour-table builds so far.
+    pub fn neighbor_builds(&self) -> usize {
+        self.rebuilds
+    }
+
+    /// Pressure and sound speed of the current state of the real particles (evaluated from
+    /// the EOS now, without touching the formulation's internal state).
+    pub fn output_thermo(&self) -> Result<Thermo, IntegratorError> {
+        let n = self.n_real;
+        let mut t = Thermo::default();
+        t.resize(n);
+        evaluate_eos(
+            &self.particles,
+            &self.materials,
+            n,
+            &mut t.pressure,
+            &mut t.sound_speed,
+        )
+        .map_err(|e| self.hydro_err(e))?;
+        Ok(t)
+    }
+
+    /// Total energy Σ m (½v² + u + φ) of the real particles (deterministic sum).
+    pub fn total_energy(&self) -> f64 {
+        let p = &self.particles;
+        let e: Vec<f64> = (0..self.n_real)
+            .map(|i| {
+                let pot: f64 = self.forces.iter().map(|f| f.potential(&p.pos()[i])).sum();
+                p.mass()[i] * (0.5 * p.vel()[i].norm_squared() + p.u()[i] + pot)
+            })
+            .collect();
+        sph_core::deterministic_sum(&e)
+    }
+
+    /// Total linear momentum of the real particles (deterministic sum).
+    pub fn total_momentum(&self) -> Vector<D> {
+        let p = &self.particles;
+        Vector::<D>::from_fn(|a, _| {
+            let c: Vec<f64> = (0..self.n_real)
+                .map(|i| p.mass()[i] * p.vel()[i][a])
+                .collect();
+            sph_core::deterministic_sum(&c)
+        })
+    }
+
+    /// A copy of everything a bitwise restart needs.
+    pub fn checkpoint(&self) -> (Particles<D>, IntegratorState<D>) {
+        let mut st = self.state.clone();
+        st.formulation = self.formulation.save_state();
+        (self.real_particles(), st)
+    }
+
+    /// Restore a checkpoint taken from a simulation built with the same scene.
+    pub fn restore(
+        &mut self,
+        particles: Particles<D>,
+        state: IntegratorState<D>,
+    ) -> Result<(), IntegratorError> {
+        if state.derivs.len() != particles.len() && state.initialized {
+            return Err(IntegratorError::Checkpoint(format!(
+                "{} particles but derivatives for {}",
+                particles.len(),
+                state.derivs.len()
+            )));
+        }
+        self.formulation
+            .restore_state(&state.formulation)
+            .map_err(|e| self.hydro_err(e))?;
+        self.n_real = particles.len();
+        self.particles = particles;
+        self.state = state;
+        self.search.invalidate();
+        Ok(())
+    }
+
+    fn hydro_err(&self, source: HydroError) -> IntegratorError {
+        IntegratorError::Hydro {
+            step: self.state.step,
+            time: self.state.time,
+            source,
+        }
+    }
+
+    /// Rebuild the mirror ghosts of every wall from the real particles (and from earlier
+    /// walls' ghosts, which gives corner images).
+    fn rebuild_ghosts(&mut self) {
+        self.particles.truncate(self.n_real);
+        self.ghosts.owner.clear();
+        self.ghosts.flip.clear();
+        if self.walls.is_empty() {
+            return;
+        }
+        let extent = self.formulation.kernel_extent();
+        let skin = self.search.skin();
+        for w in &self.walls {
+            let n_now = self.particles.len();
+            for k in 0..n_now {
+                let x = self.particles.pos()[k];
+                let reach = extent * self.particles.h()[k] + skin;
+                if w.distance(&x) < reach {
+                    let (owner, flip) = if k < self.n_real {
+                        (k as u32, 0u8)
+                    } else {
+                        (
+                            self.ghosts.owner[k - self.n_real],
+                            self.ghosts.flip[k - self.n_real],
+                        )
+                    };
+                    let mut v = self.particles.vel()[k];
+                    v[w.axis] = -v[w.axis];
+                    self.particles.push_image(k, w.mirror(&x), v);
+                    self.ghosts.owner.push(owner);
+                    self.ghosts.flip.push(flip ^ (1 << w.axis));
+                }
+            }
+        }
+    }
+
+    fn update_neighbors(&mut self) -> Result<bool, IntegratorError> {
+        let extent = self.formulation.kernel_extent();
+        self.radii.clear();
+        self.radii
+            .extend(self.particles.h().iter().map(|h| extent * h));
+        let rebuilt = self
+            .search
+            .update(self.particles.pos(), &self.radii, &self.domain)
+            .map_err(|source| IntegratorError::Neighbors {
+                step: self.state.step,
+                time: self.state.time,
+                source,
+            })?;
+        if rebuilt {
+            // Ascending rows make every pair sum independent of when the (skin) table was
+            // built, which a bitwise restart needs.
+            self.search.list_mut().sort_rows();
+            self.rebuilds += 1;
+        }
+        Ok(rebuilt)
+    }
+
+    fn system(&self) -> HydroSystem<'_, D> {
+        system!(self)
+    }
+
+    /// Ghosts, neighbours, start-of-step summations and derived fields for the current state.
+    fn prepare(&mut self, summations: bool) -> Result<usize, IntegratorError> {
+        self.rebuild_ghosts();
+        let mut rebuilt = self.update_neighbors()? as usize;
+        if summations {
+            let mut rho = self.particles.rho().to_vec();
+            let r = self.formulation.pre_step(&system!(self), &mut rho);
+            r.map_err(|e| self.hydro_err(e))?;
+            self.particles.rho_mut()[..self.n_real].copy_from_slice(&rho[..self.n_real]);
+            self.rebuild_ghosts();
+            rebuilt += self.update_neighbors()? as usize;
+        }
+        let r = self
+            .formulation
+            .update_aux(&system!(self), &mut self.thermo);
+        r.map_err(|e| self.hydro_err(e))?;
+        Ok(rebuilt)
+    }
+
+    fn evaluate(&mut self, out: &mut Derivatives<D>) -> Result<(), IntegratorError> {
+        let r = self.formulation.evaluate(&system!(self), &self.thermo, out);
+        r.map_err(|e| self.hydro_err(e))?;
+        for f in &self.forces {
+            f.add_acceleration(&self.particles, self.state.time, &mut out.dvdt);
+        }
+        Ok(())
+    }
+
+    /// Compatible du/dt with time-centred velocities `v_c` of the real particles.
+    fn compatible(&self, v_c: &[Vector<D>], dudt0: &[f64]) -> Vec<f64> {
+        let n = self.particles.len();
+        let mut v = v_c.to_vec();
+        v.resize(n, Vector::<D>::zeros());
+        self.ghosts.copy_vector(self.n_real, &mut v);
+        let mut d0 = dudt0.to_vec();
+        d0.resize(n, 0.0);
+        self.ghosts.copy_scalar(self.n_real, &mut d0);
+        let mut out = vec![0.0; self.n_real];
+        self.formulation
+            .compatible_dudt(&self.system(), &self.thermo, &v, &d0, &mut out);
+        out
+    }
+
+    fn enforce_boundaries(&mut self) {
+        let n = self.n_real;
+        let f = self.particles.fields_mut();
+        for w in &self.walls {
+            for i in 0..n {
+                w.enforce(&mut f.pos[i], &mut f.vel[i]);
+            }
+        }
+        if self.domain.any_periodic() {
+            for x in f.pos[..n].iter_mut() {
+                *x = self.domain.wrap(x);
+            }
+        }
+    }
+
+    /// Iterate the ideal smoothing length to convergence (≤ 50 iterations, relative change
+    /// below 1e-4, spec §5.3) and evaluate the initial derivatives.
+    pub fn initialize(&mut self) -> Result<(), IntegratorError> {
+        self.enforce_boundaries();
+        let mut d = Derivatives::zeros(self.n_real);
+        for _ in 0..50 {
+            self.prepare(true)?;
+            self.evaluate(&mut d)?;
+            let h = &mut self.particles.h_mut()[..self.n_real];
+            let change = h
+                .iter()
+                .zip(&d.h_ideal)
+                .map(|(a, b)| ((b - a) / a).abs())
+                .fold(0.0, f64::max);
+            h.copy_from_slice(&d.h_ideal);
+            if change < 1e-4 {
+                break;
+            }
+        }
+        self.search.invalidate();
+        self.prepare(true)?;
+        self.evaluate(&mut d)?;
+        self.state.dudt_used = d.dudt.clone();
+        self.state.v_eval = self.particles.vel()[..self.n_real].to_vec();
+        self.state.u_eval = self.particles.u()[..self.n_real].to_vec();
+        self.state.derivs = d;
+        self.state.initialized = true;
+        Ok(())
+    }
+
+    fn choose_dt(&self, t_stop: f64) -> Result<(f64, DtVote), IntegratorError> {
+        let vote = self.formulation.dt_vote(
+            &self.system(),
+            &self.thermo,
+            &self.state.derivs,
+            self.config.cfl,
+        );
+        let mut dt = vote
+            .dt
+            .min(self.config.dt_growth * self.state.dt_last)
+            .min(self.config.dt_max);
+        let remaining = t_stop - self.state.time;
+        if remaining < dt {
+            dt = remaining;
+        } else if remaining < 2.0 * dt {
+            // Two even steps instead of a long one and a sliver.
+            dt = 0.5 * remaining;
+        }
+        if !(dt > 0.0) || (dt < self.config.dt_min && dt < remaining) {
+            return Err(IntegratorError::TimeStepCollapse {
+                step: self.state.step,
+                time: self.state.time,
+                dt,
+                dt_min: self.config.dt_min,
+                reason: vote.reason,
+                particle: vote.particle,
+            });
+        }
+        Ok((dt, vote))
+    }
+
+    /// Advance by one step, not past `t_stop`. On error the state is left as it was at the
+    /// start of the step (the last good state), so the caller can write a checkpoint.
+    pub fn step(&mut self, t_stop: f64) -> Result<StepInfo, IntegratorError> {
+        if !self.state.initialized {
+            self.initialize()?;
+        }
+        let saved = (
+            self.real_particles(),
+            self.state.clone(),
+            self.formulation.save_state(),
+        );
+        let result = match self.config.kind {
+            IntegratorKind::Rk2 => self.step_rk2(t_stop),
+            IntegratorKind::LeapfrogKdk => self.step_kdk(t_stop),
+        };
+        match result {
+            Ok(info) => {
+                self.check_state()?;
+                Ok(info)
+            }
+            Err(e) => {
+                let (p, s, f) = saved;
+                self.n_real = p.len();
+                self.particles = p;
+                self.state = s;
+                let _ = self.formulation.restore_state(&f);
+                self.search.invalidate();
+                Err(e)
+            }
+        }
+    }
+
+    fn check_state(&mut self) -> Result<(), IntegratorError> {
+        let p = &self.particles;
+        for i in 0..self.n_real {
+            let bad = |field: &'static str, value: f64| HydroError::NonFinite {
+                field,
+                index: i,
+                id: p.id()[i],
+                material: self
+                    .materials
+                    .name(p.material()[i])
+                    .unwrap_or("?")
+                    .to_string(),
+                value,
+            };
+            if let Some(x) = p.pos()[i].iter().find(|x| !x.is_finite()) {
+                return Err(self.hydro_err(bad("position", *x)));
+            }
+            if let Some(x) = p.vel()[i].iter().find(|x| !x.is_finite()) {
+                return Err(self.hydro_err(bad("velocity", *x)));
+            }
+            if !p.u()[i].is_finite() {
+                return Err(self.hydro_err(bad("specific energy", p.u()[i])));
+            }
+            if !(p.rho()[i] > 0.0) {
+                return Err(self.hydro_err(HydroError::NonPositive {
+                    field: "density",
+                    index: i,
+                    id: p.id()[i],
+                    value: p.rho()[i],
+                }));
+            }
+        }
+        Ok(())
+    }
+
+    /// Advance the real particles from `base` by `dt` with the given rates.
+    fn apply(
+        &mut self,
+        base: &Particles<D>,
+        dt: f64,
+        d: &Derivatives<D>,
+        dvdt: &[Vector<D>],
+        dudt: &[f64],
+        v_drift: Option<&[Vector<D>]>,
+    ) {
+        let n = self.n_real;
+        let f = self.particles.fields_mut();
+        f.pos[..n].par_iter_mut().enumerate().for_each(|(i, x)| {
+            let v = match v_drift {
+                Some(v) => v[i] + (d.dxdt[i] - base.vel()[i]),
+                None => d.dxdt[i],
+            };
+            *x = base.pos()[i] + v * dt;
+        });
+        f.vel[..n]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, v)| *v = base.vel()[i] + dvdt[i] * dt);
+        f.u[..n]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, u)| *u = base.u()[i] + dudt[i] * dt);
+        f.rho[..n]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, r)| *r = base.rho()[i] + d.drhodt[i] * dt);
+        f.h[..n].copy_from_slice(&d.h_ideal);
+    }
+
+    fn step_rk2(&mut self, t_stop: f64) -> Result<StepInfo, IntegratorError> {
+        let mut rebuilt = self.prepare(true)?;
+        let (dt, vote) = self.choose_dt(t_stop)?;
+        let base = self.real_particles();
+        // Predictor: half step with the previous derivatives (spec §4.1 step 3).
+        let prev = std::mem::take(&mut self.state.derivs);
+        let dudt_prev = std::mem::take(&mut self.state.dudt_used);
+        self.apply(&base, 0.5 * dt, &prev, &prev.dvdt, &dudt_prev, None);
+        self.enforce_boundaries();
+        rebuilt += self.prepare(false)?;
+        // Mid-point evaluation.
+        let mut mid = prev;
+        self.evaluate(&mut mid)?;
+        // Compatible energy with the time-centred velocity v0 + a Δt/2 (= ½(v0 + v1)).
+        let dudt = if self.config.compatible_energy {
+            let v_half: Vec<Vector<D>> = (0..self.n_real)
+                .map(|i| base.vel()[i] + mid.dvdt[i] * (0.5 * dt))
+                .collect();
+            self.compatible(&v_half, &mid.dudt)
+        } else {
+            mid.dudt.clone()
+        };
+        // Corrector: full step from the start state with the mid-point derivatives.
+        self.particles.truncate(self.n_real);
+        self.apply(&base, dt, &mid, &mid.dvdt, &dudt, None);
+        self.enforce_boundaries();
+        self.state.derivs = mid;
+        self.state.dudt_used = dudt;
+        self.state.time += dt;
+        self.state.step += 1;
+        self.state.dt_last = dt;
+        Ok(StepInfo {
+            dt,
+            vote,
+            rebuilt_neighbors: rebuilt,
+        })
+    }
+
+    fn step_kdk(&mut self, t_stop: f64) -> Result<StepInfo, IntegratorError> {
+        // The state holds the synchronised (x_n, v_n, u_n); the last evaluation was made on
+        // (x_n, v_eval, u_eval) and the formulation still holds that evaluation's fields.
+        let (dt, vote) = self.choose_dt(t_stop)?;
+        let n = self.n_real;
+        let d = std::mem::take(&mut self.state.derivs);
+        let v_n: Vec<Vector<D>> = self.particles.vel()[..n].to_vec();
+        let v_h: Vec<Vector<D>> = (0..n).map(|i| v_n[i] + d.dvdt[i] * (0.5 * dt)).collect();
+        // Kick 1, compatible with the last evaluation: its state is restored for the pass.
+        let du1 = if self.config.compatible_energy {
+            let v_c: Vec<Vector<D>> = (0..n).map(|i| (v_n[i] + v_h[i]) * 0.5).collect();
+            self.swap_eval_state();
+            let r = self.compatible(&v_c, &d.dudt);
+            self.swap_eval_state();
+            r
+        } else {
+            d.dudt.clone()
+        };
+        let base = self.real_particles();
+        let u_h: Vec<f64> = (0..n).map(|i| base.u()[i] + du1[i] * (0.5 * dt)).collect();
+        // Drift with the half-step velocity; predicted v, u for the evaluation.
+        let v_pred: Vec<Vector<D>> = (0..n).map(|i| v_h[i] + d.dvdt[i] * (0.5 * dt)).collect();
+        let du_half: Vec<f64> = du1.iter().map(|x| x * 0.5).collect();
+        self.apply(&base, dt, &d, &d.dvdt, &du1, Some(&v_h));
+        {
+            let f = self.particles.fields_mut();
+            f.vel[..n].copy_from_slice(&v_pred);
+            for i in 0..n {
+                f.u[i] = u_h[i] + du_half[i] * dt;
+            }
+        }
+        self.enforce_boundaries();
+        let rebuilt = self.prepare(true)?;
+        let mut next = d;
+        self.evaluate(&mut next)?;
+        // Kick 2 on the new evaluation.
+        let v_1: Vec<Vector<D>> = (0..n).map(|i| v_h[i] + next.dvdt[i] * (0.5 * dt)).collect();
+        let du2 = if self.config.compatible_energy {
+            let v_c: Vec<Vector<D>> = (0..n).map(|i| (v_h[i] + v_1[i]) * 0.5).collect();
+            self.compatible(&v_c, &next.dudt)
+        } else {
+            next.dudt.clone()
+        };
+        self.state.v_eval = self.particles.vel()[..n].to_vec();
+        self.state.u_eval = self.particles.u()[..n].to_vec();
+        {
+            let f = self.particles.fields_mut();
+            f.vel[..n].copy_from_slice(&v_1);
+            for i in 0..n {
+                f.u[i] = u_h[i] + du2[i] * (0.5 * dt);
+            }
+        }
+        self.state.dudt_used = du2;
+        self.state.derivs = next;
+        self.state.time += dt;
+        self.state.step += 1;
+        self.state.dt_last = dt;
+        Ok(StepInfo {
+            dt,
+            vote,
+            rebuilt_neighbors: rebuilt,
+        })
+    }
+
+    /// Exchange the current velocities and energies of the real particles with those of the
+    /// last evaluation's state, and refresh the ghosts' copies.
+    fn swap_eval_state(&mut self) {
+        let n = self.n_real;
+        if self.state.v_eval.len() != n {
+            return;
+        }
+        {
+            let f = self.particles.fields_mut();
+            for i in 0..n {
+                std::mem::swap(&mut f.vel[i], &mut self.state.v_eval[i]);
+                std::mem::swap(&mut f.u[i], &mut self.state.u_eval[i]);
+            }
+        }
+        let mut v = self.particles.vel().to_vec();
+        self.ghosts.copy_vector(n, &mut v);
+        self.particles.vel_mut().copy_from_slice(&v);
+    }
+}

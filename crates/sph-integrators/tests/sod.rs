@@ -1,0 +1,139 @@
+//! Sod shock tube (validation.md §1.2–1.4) with classic SPH against the exact Riemann solution.
+
+use fsisph_hydro::{
+    ClassicSph, LimitedMonaghanGingold, Material, Materials, MonaghanGingold, SphConfig,
+};
+use sph_analysis::norms::mean_norms;
+use sph_analysis::riemann::{GasState, solve};
+use sph_core::{MaterialId, ParticleInit, Particles, Vector};
+use sph_eos::GammaLawGas;
+use sph_integrators::{IntegratorConfig, IntegratorKind, ReflectingWall, Simulation, WallSide};
+use sph_kernels::WendlandC4;
+use sph_neighbors::{CellList, Domain};
+use std::sync::Arc;
+
+struct SodResult {
+    l1_rho: f64,
+    l1_p: f64,
+    l1_v: f64,
+    energy_drift: f64,
+}
+
+fn run_sod(n_left: usize, kind: IntegratorKind) -> SodResult {
+    let gamma = 1.4;
+    let mut materials = Materials::new();
+    materials
+        .add(
+            "gas",
+            Material::fluid(Arc::new(GammaLawGas::new(gamma).unwrap())),
+        )
+        .unwrap();
+    let n_per_h = 4.0;
+    let dx_l = 0.5 / n_left as f64;
+    let n_right = n_left / 8;
+    let dx_r = 0.5 / n_right as f64;
+    let m = dx_l; // ρ_L dx_L
+    let mut p = Particles::<1>::new();
+    for k in 0..n_left {
+        p.push(ParticleInit {
+            pos: Vector::<1>::new((k as f64 + 0.5) * dx_l),
+            vel: Vector::<1>::zeros(),
+            mass: m,
+            rho: 1.0,
+            u: 1.0 / ((gamma - 1.0) * 1.0),
+            h: n_per_h * dx_l,
+            material: MaterialId(0),
+        });
+    }
+    for k in 0..n_right {
+        p.push(ParticleInit {
+            pos: Vector::<1>::new(0.5 + (k as f64 + 0.5) * dx_r),
+            vel: Vector::<1>::zeros(),
+            mass: m,
+            rho: 0.125,
+            u: 0.1 / ((gamma - 1.0) * 0.125),
+            h: n_per_h * dx_r,
+            material: MaterialId(0),
+        });
+    }
+    let mut cfg = SphConfig::default();
+    cfg.smoothing.n_per_h = n_per_h;
+    let q = LimitedMonaghanGingold::new(
+        MonaghanGingold {
+            c_l: 1.0,
+            c_q: 2.0,
+            balsara: false,
+            epsilon2: 1e-2,
+        },
+        n_per_h,
+    );
+    let sph = ClassicSph::new(WendlandC4, q, cfg);
+    let icfg = IntegratorConfig {
+        kind,
+        ..Default::default()
+    };
+    let mut sim =
+        Simulation::new(p, materials, Domain::open(), sph, CellList::default(), icfg).unwrap();
+    sim.add_wall(ReflectingWall {
+        axis: 0,
+        position: 0.0,
+        side: WallSide::Lower,
+    });
+    sim.add_wall(ReflectingWall {
+        axis: 0,
+        position: 1.0,
+        side: WallSide::Upper,
+    });
+    sim.initialize().unwrap();
+    let e0 = sim.total_energy();
+    let t_end = 0.2;
+    while sim.time() < t_end {
+        sim.step(t_end).unwrap();
+    }
+    let exact = solve(
+        &GasState::ideal(1.0, 0.0, 1.0, gamma).unwrap(),
+        &GasState::ideal(0.125, 0.0, 0.1, gamma).unwrap(),
+    )
+    .unwrap();
+    let parts = sim.real_particles();
+    let thermo = sim.output_thermo().unwrap();
+    let x: Vec<f64> = parts.pos().iter().map(|v| v.x).collect();
+    let ex: Vec<_> = x
+        .iter()
+        .map(|&xi| exact.sample((xi - 0.5) / t_end))
+        .collect();
+    let rho_e: Vec<f64> = ex.iter().map(|s| s.rho).collect();
+    let p_e: Vec<f64> = ex.iter().map(|s| s.p).collect();
+    let v_e: Vec<f64> = ex.iter().map(|s| s.u).collect();
+    let v: Vec<f64> = parts.vel().iter().map(|v| v.x).collect();
+    let l1 = |c: &[f64], e: &[f64]| mean_norms(&x, c, e, 0.1, 0.9).unwrap().l1;
+    SodResult {
+        l1_rho: l1(parts.rho(), &rho_e),
+        l1_p: l1(&thermo.pressure, &p_e),
+        l1_v: l1(&v, &v_e),
+        energy_drift: ((sim.total_energy() - e0) / e0).abs(),
+    }
+}
+
+#[test]
+fn sod_classic_sph_rk2_meets_the_l1_gates() {
+    let r = run_sod(400, IntegratorKind::Rk2);
+    eprintln!(
+        "RK2 N_L=400: L1 rho {:.5} P {:.5} v {:.5} dE/E {:.2e}",
+        r.l1_rho, r.l1_p, r.l1_v, r.energy_drift
+    );
+    // Gates of validation.md §1.4 (≈1.5× an independent classic SPH at this resolution).
+    assert!(r.l1_rho < 0.0075, "L1(rho) = {}", r.l1_rho);
+    assert!(r.l1_p < 0.008, "L1(P) = {}", r.l1_p);
+    assert!(r.l1_v < 0.016, "L1(v) = {}", r.l1_v);
+}
+
+#[test]
+fn sod_leapfrog() {
+    let r = run_sod(400, IntegratorKind::LeapfrogKdk);
+    eprintln!(
+        "KDK N_L=400: L1 rho {:.5} P {:.5} v {:.5} dE/E {:.2e}",
+        r.l1_rho, r.l1_p, r.l1_v, r.energy_drift
+    );
+    assert!(r.l1_rho < 0.0075, "L1(rho) = {}", r.l1_rho);
+}
