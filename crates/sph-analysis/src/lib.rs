@@ -44,7 +44,7 @@
 //!
 //! // Sedov, 2-D, γ = 5/3, E = 1: shock radius at t = 0.05.
 //! let sedov = SedovSolution::new(Geometry::Cylindrical, 5.0 / 3.0, 1.0, 1.0)?;
-//! assert!((sedov.shock_radius(0.05)? - 0.25800).abs() < 5e-6);
+//! assert!((sedov.shock_radius(0.05)? - 0.257995).abs() < 1e-6);
 //!
 //! // Noh, planar: compare a sampled profile with the exact one and locate the shock.
 //! let noh = NohSolution::new(Geometry::Planar, 5.0 / 3.0, 1.0, 1.0)?;
@@ -70,6 +70,9 @@
 //! # Ok::<(), sph_analysis::AnalysisError>(())
 //! ```
 
+#![deny(missing_docs)]
+#![forbid(unsafe_code)]
+
 pub mod conservation;
 mod error;
 pub mod noh;
@@ -87,6 +90,6 @@ pub use norms::{
 };
 pub use riemann::{
     GasState, NormalShock, RiemannSolution, Sample, StiffenedGas, Wave, normal_shock,
-    pressure_function, solve,
+    pressure_function, shifted_pressure_function, solve,
 };
 pub use sedov::{Geometry, SedovSolution, SedovState, sedov_alpha, sedov_normalized_profile};

@@ -144,6 +144,11 @@ pub struct RiemannSolution {
     pub right: GasState,
     /// Star pressure p* (may be negative, i.e. tension, for stiffened gases).
     pub p_star: f64,
+    /// p* + P∞_L, computed without rounding through p* (near cavitation it can be far
+    /// below the resolution of p*).
+    pub pi_star_left: f64,
+    /// p* + P∞_R, likewise.
+    pub pi_star_right: f64,
     /// Star (contact) velocity u*.
     pub u_star: f64,
     /// Density between the left wave and the contact.
@@ -163,8 +168,13 @@ pub struct RiemannSolution {
 ///
 /// The star pressure solves `f_L(p) + f_R(p) + (u_R − u_L) = 0`. Requires p + P∞ ≥ 0.
 pub fn pressure_function(side: &GasState, p: f64) -> (f64, f64) {
+    shifted_pressure_function(side, p + side.eos.p_inf)
+}
+
+/// [`pressure_function`] of the shifted pressure π = p + P∞ of this side. Near cavitation
+/// p* + P∞ can be far below the resolution of p* itself, so the solver works with π.
+pub fn shifted_pressure_function(side: &GasState, pi: f64) -> (f64, f64) {
     let g = side.eos.gamma;
-    let pi = p + side.eos.p_inf;
     let pik = side.pi();
     if pi > pik {
         // Shock branch.
@@ -242,14 +252,18 @@ pub fn solve(left: &GasState, right: &GasState) -> Result<RiemannSolution, Analy
     let l = GasState::new(left.rho, left.u, left.p, left.eos)?;
     let r = GasState::new(right.rho, right.u, right.p, right.eos)?;
     let du = r.u - l.u;
-    let f = |p: f64| {
-        let (fl, dfl) = pressure_function(&l, p);
-        let (fr, dfr) = pressure_function(&r, p);
+    // Unknown q = p − p_min > 0, so that each side's π = q + (P∞_K − P∞_min) keeps full
+    // relative precision even when the star state is at the edge of cavitation.
+    let pinf_min = l.eos.p_inf.min(r.eos.p_inf);
+    let p_min = -pinf_min;
+    let (dl, dr) = (l.eos.p_inf - pinf_min, r.eos.p_inf - pinf_min);
+    let f = |q: f64| {
+        let (fl, dfl) = shifted_pressure_function(&l, q + dl);
+        let (fr, dfr) = shifted_pressure_function(&r, q + dr);
         (fl + fr + du, dfl + dfr)
     };
 
-    let p_min = -(l.eos.p_inf.min(r.eos.p_inf));
-    let f_min = f(p_min).0;
+    let f_min = f(0.0).0;
     if f_min >= 0.0 {
         return Err(AnalysisError::Vacuum {
             delta_u: du,
@@ -258,14 +272,14 @@ pub fn solve(left: &GasState, right: &GasState) -> Result<RiemannSolution, Analy
         });
     }
 
-    // Upper bracket: start above both initial pressures (there max(p_L, p_R) > p_min
-    // always) and double the distance to p_min until f changes sign.
-    let mut lo = p_min;
-    let mut hi = l.p.max(r.p);
+    // Upper bracket: start at the larger initial pressure (max(p_L, p_R) > p_min always)
+    // and double q until f changes sign.
+    let mut lo = 0.0;
+    let mut hi = (l.pi() - dl).max(r.pi() - dr);
     let mut it = 0;
     while f(hi).0 < 0.0 {
         lo = hi;
-        hi = p_min + 2.0 * (hi - p_min);
+        hi *= 2.0;
         it += 1;
         if it > 2100 || !hi.is_finite() {
             return Err(AnalysisError::NoConvergence {
@@ -274,55 +288,78 @@ pub fn solve(left: &GasState, right: &GasState) -> Result<RiemannSolution, Analy
             });
         }
     }
-
-    let guess = initial_guess(&l, &r);
-    let mut p = if guess.is_finite() && guess > lo && guess < hi {
-        guess
-    } else {
-        0.5 * (lo + hi)
-    };
-    let mut iterations = 0;
-    loop {
-        iterations += 1;
-        let (fp, dfp) = f(p);
-        if fp == 0.0 {
-            break;
-        }
-        if fp < 0.0 {
-            lo = p;
-        } else {
-            hi = p;
-        }
-        let newton = p - fp / dfp;
-        let p_new = if newton.is_finite() && newton > lo && newton < hi {
-            newton
-        } else {
-            0.5 * (lo + hi)
-        };
-        let (q_old, q_new) = (p - p_min, p_new - p_min);
-        let converged = 2.0 * (q_new - q_old).abs() <= PRESSURE_TOLERANCE * (q_new + q_old);
-        let stalled = p_new == p;
-        p = p_new;
-        if converged || stalled {
-            break;
-        }
-        if iterations >= MAX_ITERATIONS {
-            return Err(AnalysisError::NoConvergence {
-                what: "Riemann star pressure",
-                iterations,
-            });
-        }
+    if lo == 0.0 {
+        lo = f64::MIN_POSITIVE;
     }
 
-    let (fl, _) = pressure_function(&l, p);
-    let (fr, _) = pressure_function(&r, p);
+    // Newton in s = ln q. f is increasing and concave in q, and ~q^z (z = (γ−1)/(2γ) small
+    // for γ → 1) near cavitation, where Newton in q itself crawls; in ln q the function is
+    // convex for both branches, so the iteration converges from either side.
+    let mut iterations = 0;
+    let q = if f(lo).0 >= 0.0 {
+        // Root below the smallest normal number: the star state is cavitating to within
+        // the floating-point range; report the limit.
+        lo
+    } else {
+        let (mut slo, mut shi) = (lo.ln(), hi.ln());
+        let guess = initial_guess(&l, &r) - p_min;
+        let mut s = if guess.is_finite() && guess > lo && guess < hi {
+            guess.ln()
+        } else {
+            0.5 * (slo + shi)
+        };
+        loop {
+            iterations += 1;
+            let q = s.exp();
+            let (fq, dfq) = f(q);
+            if fq == 0.0 {
+                break q;
+            }
+            if fq < 0.0 {
+                slo = s;
+            } else {
+                shi = s;
+            }
+            let newton = s - fq / (dfq * q);
+            // validation.md §1.1 stopping rule 2|Δp|/(p_new + p_old) < TOL, on q, tested on
+            // the Newton step before the bracket safeguard: a converged step may round onto
+            // the bracket end it came from and must not be mistaken for a wild one.
+            if newton.is_finite() {
+                let q_newton = newton.clamp(slo, shi).exp();
+                if 2.0 * (q_newton - q).abs() <= PRESSURE_TOLERANCE * (q_newton + q) {
+                    break q_newton;
+                }
+            }
+            let s_new = if newton.is_finite() && newton > slo && newton < shi {
+                newton
+            } else {
+                0.5 * (slo + shi)
+            };
+            if shi - slo <= 1e-15 * (1.0 + s.abs()) {
+                break s_new.exp();
+            }
+            if iterations >= MAX_ITERATIONS {
+                return Err(AnalysisError::NoConvergence {
+                    what: "Riemann star pressure",
+                    iterations,
+                });
+            }
+            s = s_new;
+        }
+    };
+
+    let (pil, pir) = (q + dl, q + dr);
+    let (fl, _) = shifted_pressure_function(&l, pil);
+    let (fr, _) = shifted_pressure_function(&r, pir);
     let u_star = 0.5 * (l.u + r.u) + 0.5 * (fr - fl);
-    let (rho_star_left, left_wave) = star_side(&l, p, u_star, -1.0);
-    let (rho_star_right, right_wave) = star_side(&r, p, u_star, 1.0);
+    let (rho_star_left, left_wave) = star_side(&l, pil, u_star, -1.0);
+    let (rho_star_right, right_wave) = star_side(&r, pir, u_star, 1.0);
     Ok(RiemannSolution {
         left: l,
         right: r,
-        p_star: p,
+        p_star: q + p_min,
+        pi_star_left: pil,
+        pi_star_right: pir,
         u_star,
         rho_star_left,
         rho_star_right,
@@ -334,10 +371,10 @@ pub fn solve(left: &GasState, right: &GasState) -> Result<RiemannSolution, Analy
 
 /// Star density and wave of one side; `sign` is −1 for the left side, +1 for the right
 /// (Toro eqs. 4.50–4.56 and mirror images, in shifted pressures).
-fn star_side(s: &GasState, p_star: f64, u_star: f64, sign: f64) -> (f64, Wave) {
+fn star_side(s: &GasState, pi_star: f64, u_star: f64, sign: f64) -> (f64, Wave) {
     let g = s.eos.gamma;
     let c = s.sound_speed();
-    let ratio = (p_star + s.eos.p_inf) / s.pi();
+    let ratio = pi_star / s.pi();
     if ratio > 1.0 {
         let gg = (g - 1.0) / (g + 1.0);
         let rho = s.rho * (ratio + gg) / (gg * ratio + 1.0);
@@ -362,10 +399,22 @@ impl RiemannSolution {
     /// States exactly on a discontinuity are given the upstream (outer) value; the
     /// contact itself belongs to the left star state.
     pub fn sample(&self, xi: f64) -> Sample {
-        let (s, sign, rho_star, wave) = if xi <= self.u_star {
-            (&self.left, -1.0, self.rho_star_left, self.left_wave)
+        let (s, sign, rho_star, pi_star, wave) = if xi <= self.u_star {
+            (
+                &self.left,
+                -1.0,
+                self.rho_star_left,
+                self.pi_star_left,
+                self.left_wave,
+            )
         } else {
-            (&self.right, 1.0, self.rho_star_right, self.right_wave)
+            (
+                &self.right,
+                1.0,
+                self.rho_star_right,
+                self.pi_star_right,
+                self.right_wave,
+            )
         };
         // `outside(v)`: ξ lies beyond speed v on this side's outer side.
         let outside = |v: f64| sign * (xi - v) >= 0.0;
@@ -373,7 +422,8 @@ impl RiemannSolution {
             rho: rho_star,
             u: self.u_star,
             p: self.p_star,
-            e: s.eos.specific_energy(rho_star, self.p_star),
+            // e = (π + (γ−1)P∞)/((γ−1)ρ), from π to keep precision near cavitation.
+            e: (pi_star + (s.eos.gamma - 1.0) * s.eos.p_inf) / ((s.eos.gamma - 1.0) * rho_star),
         };
         let initial = Sample {
             rho: s.rho,

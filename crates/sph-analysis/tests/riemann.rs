@@ -10,7 +10,7 @@
 use proptest::prelude::*;
 use sph_analysis::{
     AnalysisError, GasState, RiemannSolution, Sample, StiffenedGas, Wave, normal_shock,
-    pressure_function, solve,
+    pressure_function, shifted_pressure_function, solve,
 };
 
 fn ideal(rho: f64, u: f64, p: f64) -> GasState {
@@ -196,7 +196,8 @@ fn sod_pointwise_values() {
 
 #[test]
 fn sod_variants_star_values() {
-    let cases: [(f64, (f64, f64, f64), (f64, f64, f64), [f64; 4]); 3] = [
+    type Prim = (f64, f64, f64);
+    let cases: [(f64, Prim, Prim, [f64; 4]); 3] = [
         (
             5.0 / 3.0,
             (1.0, 0.0, 1.0),
@@ -499,11 +500,12 @@ fn normal_shock_relations() {
 
 fn state_strategy() -> impl Strategy<Value = GasState> {
     (
-        -2.0f64..2.0, // log10 rho
-        -5.0f64..5.0, // u
-        -2.0f64..2.0, // log10 p
-        1.1f64..7.0,  // gamma
-        prop_oneof![Just(0.0), 0.0f64..10.0],
+        -3.0f64..3.0,   // log10 rho
+        -10.0f64..10.0, // u
+        -4.0f64..4.0,   // log10 p: pressure ratios up to 1e8
+        1.05f64..7.0,   // gamma
+        prop_oneof![Just(0.0), -3.0f64..3.0]
+            .prop_map(|e: f64| if e == 0.0 { 0.0 } else { 10f64.powf(e) }),
     )
         .prop_map(|(lr, u, lp, g, pinf)| {
             GasState::new(
@@ -519,7 +521,8 @@ fn state_strategy() -> impl Strategy<Value = GasState> {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
 
-    /// For random non-vacuum states (pressure ratios up to 10⁴, different materials),
+    /// For random non-vacuum states (pressure ratios up to 10⁸, density ratios up to 10⁶,
+    /// Mach numbers up to ~10³, two different stiffened gases),
     /// p* solves the pressure equation and the sampled solution is monotone in each wave.
     #[test]
     fn star_state_solves_the_pressure_equation(l in state_strategy(), r in state_strategy()) {
@@ -528,8 +531,15 @@ proptest! {
             Err(AnalysisError::Vacuum { .. }) => return Err(TestCaseError::reject("vacuum")),
             Err(e) => return Err(TestCaseError::fail(format!("{e}"))),
         };
-        let (fl, _) = pressure_function(&l, s.p_star);
-        let (fr, _) = pressure_function(&r, s.p_star);
+        // Evaluated at the per-side shifted star pressures, which the solver keeps exact
+        // even where p* + P∞ is below the resolution of p* (near cavitation).
+        let (fl, _) = shifted_pressure_function(&l, s.pi_star_left);
+        let (fr, _) = shifted_pressure_function(&r, s.pi_star_right);
+        let pinf = l.eos.p_inf.max(r.eos.p_inf);
+        for (pi, pk) in [(s.pi_star_left, l.eos.p_inf), (s.pi_star_right, r.eos.p_inf)] {
+            prop_assert!((pi - pk - s.p_star).abs() <= 1e-13 * (s.p_star.abs() + pinf));
+        }
+        prop_assert!(s.iterations <= 40, "{} iterations", s.iterations);
         let scale = (r.u - l.u).abs() + l.sound_speed() + r.sound_speed();
         prop_assert!((fl + fr + r.u - l.u).abs() <= 1e-10 * scale);
         // u* is consistent from both sides: u* = u_L − f_L = u_R + f_R.
