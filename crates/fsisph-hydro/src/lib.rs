@@ -34,6 +34,6 @@ pub use material::{DensityUpdate, Material, Materials, check_finite, evaluate_eo
 pub use smoothing::{IdealH, SmoothingConfig};
 pub use sph::{ClassicSph, SphConfig, particle_dt_vote};
 pub use viscosity::{
-    ArtificialViscosity, LimitedMonaghanGingold, MonaghanGingold, ViscosityPair, ViscousTerms,
+    AnyViscosity, ArtificialViscosity, LimitedMonaghanGingold, MonaghanGingold, ViscosityPair, ViscousTerms,
     balsara, curl_magnitude,
 };

@@ -219,6 +219,45 @@ impl<const D: usize> ArtificialViscosity<D> for LimitedMonaghanGingold {
     }
 }
 
+/// Either viscosity, chosen at run time (a scene names one). The match is loop-invariant, so
+/// the branch costs nothing measurable and avoids compiling every formulation twice.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum AnyViscosity {
+    /// Plain Monaghan–Gingold.
+    MonaghanGingold(MonaghanGingold),
+    /// The limited (velocity-reconstructed) variant, the reference default.
+    Limited(LimitedMonaghanGingold),
+}
+
+impl<const D: usize> ArtificialViscosity<D> for AnyViscosity {
+    fn name(&self) -> &'static str {
+        match self {
+            AnyViscosity::MonaghanGingold(q) => ArtificialViscosity::<D>::name(q),
+            AnyViscosity::Limited(q) => ArtificialViscosity::<D>::name(q),
+        }
+    }
+    #[inline]
+    fn pair(&self, p: &ViscosityPair<'_, D>) -> ViscousTerms {
+        match self {
+            AnyViscosity::MonaghanGingold(q) => q.pair(p),
+            AnyViscosity::Limited(q) => q.pair(p),
+        }
+    }
+    fn uses_balsara(&self) -> bool {
+        match self {
+            AnyViscosity::MonaghanGingold(q) => q.balsara,
+            AnyViscosity::Limited(q) => q.base.balsara,
+        }
+    }
+    fn epsilon2(&self) -> f64 {
+        match self {
+            AnyViscosity::MonaghanGingold(q) => q.epsilon2,
+            AnyViscosity::Limited(q) => q.base.epsilon2,
+        }
+    }
+}
+
 /// Balsara factor B = |∇·v| / (|∇·v| + |∇×v| + ε² c/h) from a velocity gradient (spec §2.1).
 pub fn balsara<const D: usize>(grad_v: &Tensor<D>, c: f64, h: f64, epsilon2: f64) -> f64
 where
