@@ -2,8 +2,9 @@
 //!
 //! Smoothing kernels for fsisph: the [`Kernel`] trait, the analytic kernels
 //! [`WendlandC2`], [`WendlandC4`] (the paper's kernel and the project default), [`WendlandC6`],
-//! [`CubicSpline`] (M4) and [`QuinticSpline`] (M6), a [`Tabulated`] kernel that wraps any of
-//! them for speed, a [`KernelKind`] enum so a scene file can name a kernel, and the
+//! [`CubicSpline`] (M4) and [`QuinticSpline`] (M6), a [`Tabulated`] kernel that wraps any
+//! kernel (for kernels that are costly to evaluate: for the polynomial kernels shipped here
+//! the analytic form is 2–3× faster, see `docs/kernels.md`, "Performance"), a [`KernelKind`] enum so a scene file can name a kernel, and the
 //! ideal-lattice W-sum used by the smoothing-length update ([`lattice_w_sum`],
 //! [`lattice_n_per_h`], spec §5.3).
 //!
@@ -76,6 +77,7 @@
 //! ```
 
 mod analytic;
+mod dynamic;
 mod error;
 mod kind;
 mod lattice;
