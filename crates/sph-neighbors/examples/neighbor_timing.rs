@@ -1,0 +1,110 @@
+//! Timing of full neighbour-table builds, printed as a table (for docs/performance.md).
+//!
+//! `cargo run --release -p sph-neighbors --example neighbor_timing -- D N DIST SEARCH [REPS] [FILL]`
+//! with D ∈ {2, 3}, DIST ∈ {uniform, clustered}, SEARCH ∈ {cell, tree}, FILL ∈ {buffered,
+//! twopass}. Thread count from RAYON_NUM_THREADS. Uniform clouds live in a periodic unit box,
+//! clustered ones in an open box; both are Morton-sorted first (cell-ordered memory). Prints
+//! the best and median build time over REPS builds, stored pairs, pairs per second, ns per
+//! stored pair, table bytes, and the process's peak RSS (VmHWM) at the end.
+
+use sph_core::{Dim, Dimension, Vector};
+use sph_neighbors::cloud::{clustered, uniform};
+use sph_neighbors::{
+    CellList, Domain, FillStrategy, KdTree, NeighborList, NeighborSearch, morton_order, permute,
+};
+use std::time::Instant;
+
+fn peak_rss_mib() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|kb| kb.parse::<f64>().ok())
+        })
+        .map_or(f64::NAN, |kb| kb / 1024.0)
+}
+
+fn run<const D: usize>(n: usize, dist: &str, search: &str, reps: usize, fill: FillStrategy)
+where
+    Dim<D>: Dimension<D>,
+{
+    let nn = if D == 2 { 50.0 } else { 60.0 };
+    let (pos, radii, domain) = if dist == "clustered" {
+        let (p, r) = clustered::<D>(n, nn, 42);
+        (p, r, Domain::open())
+    } else {
+        let (p, r) = uniform::<D>(n, nn, 42);
+        (
+            p,
+            r,
+            Domain::periodic(Vector::<D>::zeros(), Vector::<D>::repeat(1.0)),
+        )
+    };
+    let t = Instant::now();
+    let perm = morton_order(&pos, &domain).expect("valid cloud");
+    let t_morton = t.elapsed().as_secs_f64();
+    let pos = permute(&pos, &perm);
+    let radii = permute(&radii, &perm);
+    let s: Box<dyn NeighborSearch<D>> = match search {
+        "tree" => Box::new(KdTree { fill }),
+        _ => Box::new(CellList { fill }),
+    };
+    let mut times = Vec::new();
+    let mut list = NeighborList::new();
+    for _ in 0..reps {
+        // A fresh table each time: the figure includes allocating and faulting in the table.
+        let t = Instant::now();
+        list = s.build(&pos, &radii, &domain).expect("valid cloud");
+        times.push(t.elapsed().as_secs_f64());
+    }
+    let mut reuse = Vec::new();
+    for _ in 0..reps.min(3) {
+        let t = Instant::now();
+        s.build_into(&pos, &radii, &domain, &mut list)
+            .expect("valid cloud");
+        reuse.push(t.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    reuse.sort_by(f64::total_cmp);
+    let best = times[0];
+    let pairs = list.total_pairs();
+    println!(
+        "D={D} N={n} {dist} {} fill={fill:?} threads={} | best {:.4} s median {:.4} s reuse-best {:.4} s | \
+         morton {:.4} s | mean row {:.1} max row {} | {:.3e} pairs/s {:.2} ns/pair | table {:.1} MiB ({:.2} B/pair) | peak RSS {:.0} MiB",
+        s.name(),
+        rayon::current_num_threads(),
+        best,
+        times[times.len() / 2],
+        reuse[0],
+        t_morton,
+        list.mean_row_len(),
+        list.max_row_len(),
+        pairs as f64 / best,
+        best * 1e9 / pairs as f64,
+        list.table_bytes() as f64 / (1 << 20) as f64,
+        list.table_bytes() as f64 / pairs as f64,
+        peak_rss_mib(),
+    );
+}
+
+fn main() {
+    let a: Vec<String> = std::env::args().collect();
+    let d: usize = a.get(1).map_or(3, |s| s.parse().expect("D"));
+    let n: usize = a
+        .get(2)
+        .map_or(100_000, |s| s.parse::<f64>().expect("N") as usize);
+    let dist = a.get(3).map_or("uniform", |s| s.as_str());
+    let search = a.get(4).map_or("cell", |s| s.as_str());
+    let reps: usize = a.get(5).map_or(5, |s| s.parse().expect("REPS"));
+    let fill = match a.get(6).map(|s| s.as_str()) {
+        Some("twopass") => FillStrategy::TwoPass,
+        _ => FillStrategy::Buffered,
+    };
+    match d {
+        1 => run::<1>(n, dist, search, reps, fill),
+        2 => run::<2>(n, dist, search, reps, fill),
+        _ => run::<3>(n, dist, search, reps, fill),
+    }
+}

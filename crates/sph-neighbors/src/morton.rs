@@ -1,0 +1,156 @@
+//! Morton (Z-order) reordering of particle arrays.
+
+use crate::{Domain, NeighborError};
+use rayon::prelude::*;
+use sph_core::{Dim, Dimension, Vector};
+
+/// Spread the low 21 bits of `x` so that bit k lands at bit 3k.
+#[inline]
+fn spread3(x: u64) -> u64 {
+    let mut x = x & 0x1f_ffff;
+    x = (x | (x << 32)) & 0x001f_0000_0000_ffff;
+    x = (x | (x << 16)) & 0x001f_0000_ff00_00ff;
+    x = (x | (x << 8)) & 0x100f_00f0_0f00_f00f;
+    x = (x | (x << 4)) & 0x10c3_0c30_c30c_30c3;
+    x = (x | (x << 2)) & 0x1249_2492_4924_9249;
+    x
+}
+
+/// Spread the low 32 bits of `x` so that bit k lands at bit 2k.
+#[inline]
+fn spread2(x: u64) -> u64 {
+    let mut x = x & 0xffff_ffff;
+    x = (x | (x << 16)) & 0x0000_ffff_0000_ffff;
+    x = (x | (x << 8)) & 0x00ff_00ff_00ff_00ff;
+    x = (x | (x << 4)) & 0x0f0f_0f0f_0f0f_0f0f;
+    x = (x | (x << 2)) & 0x3333_3333_3333_3333;
+    x = (x | (x << 1)) & 0x5555_5555_5555_5555;
+    x
+}
+
+/// Bits of resolution per axis: 21 in 3-D and 31 in 2-D (both fit a u64 key), 52 in 1-D (the
+/// f64 mantissa; more would not separate distinct coordinates).
+fn bits_per_axis(d: usize) -> u32 {
+    match d {
+        1 => 52,
+        2 => 31,
+        _ => 21,
+    }
+}
+
+/// Morton key of every particle: each coordinate is quantised on the box (periodic axes) or on
+/// the particles' bounding box (open axes) and the bits are interleaved, axis 0 lowest.
+pub fn morton_keys<const D: usize>(
+    pos: &[Vector<D>],
+    domain: &Domain<D>,
+) -> Result<Vec<u64>, NeighborError>
+where
+    Dim<D>: Dimension<D>,
+{
+    domain.validate(pos, None)?;
+    let bits = bits_per_axis(D);
+    let cells = ((1u64 << bits) - 1) as f64;
+    let mut lo = [0.0; D];
+    let mut scale = [0.0; D];
+    for a in 0..D {
+        let (mn, mx) = if domain.periodic[a] {
+            (domain.lo[a], domain.hi[a])
+        } else {
+            pos.iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(mn, mx), p| {
+                    (mn.min(p[a]), mx.max(p[a]))
+                })
+        };
+        lo[a] = if mn.is_finite() { mn } else { 0.0 };
+        let ext = mx - mn;
+        scale[a] = if ext.is_finite() && ext > 0.0 {
+            cells / ext
+        } else {
+            0.0
+        };
+    }
+    Ok(pos
+        .par_iter()
+        .map(|p| {
+            let mut q = [0u64; D];
+            for a in 0..D {
+                // `as u64` saturates, and the min clamps the top face, so every key is in range.
+                q[a] = (((p[a] - lo[a]) * scale[a]).max(0.0) as u64).min(cells as u64);
+            }
+            match D {
+                1 => q[0],
+                2 => spread2(q[0]) | (spread2(q[1]) << 1),
+                _ => spread3(q[0]) | (spread3(q[1]) << 1) | (spread3(q[2]) << 2),
+            }
+        })
+        .collect())
+}
+
+/// A Morton (Z-order) permutation of the particles: a *gather* permutation, i.e. new particle
+/// `k` is old particle `perm[k]`, directly usable with `sph_core::Particles::reorder` or
+/// [`permute`].
+///
+/// Sorting by Morton key puts particles that are close in space close in memory, so a pair
+/// loop over a neighbour table walks memory nearly in order. The sort is stable (equal keys keep
+/// ascending index), so the permutation is deterministic and independent of the thread count.
+///
+/// ```
+/// use sph_core::Vector;
+/// use sph_neighbors::{Domain, morton_order, permute};
+///
+/// let pos = vec![
+///     Vector::<2>::new(1.0, 1.0),
+///     Vector::<2>::new(0.0, 0.0),
+///     Vector::<2>::new(1.0, 0.0),
+///     Vector::<2>::new(0.0, 1.0),
+/// ];
+/// let perm = morton_order(&pos, &Domain::open()).unwrap();
+/// // Z order: (0,0), (1,0), (0,1), (1,1).
+/// assert_eq!(perm, vec![1, 2, 3, 0]);
+/// let sorted = permute(&pos, &perm);
+/// assert_eq!(sorted[0], Vector::<2>::new(0.0, 0.0));
+/// ```
+pub fn morton_order<const D: usize>(
+    pos: &[Vector<D>],
+    domain: &Domain<D>,
+) -> Result<Vec<usize>, NeighborError>
+where
+    Dim<D>: Dimension<D>,
+{
+    let keys = morton_keys(pos, domain)?;
+    let mut perm: Vec<usize> = (0..pos.len()).collect();
+    perm.par_sort_by_key(|&i| keys[i]);
+    Ok(perm)
+}
+
+/// Apply a gather permutation to a slice: `out[k] = v[perm[k]]`. Panics if an entry of `perm`
+/// is out of range (use `Particles::reorder` for a checked, in-place version).
+pub fn permute<T: Clone + Send + Sync>(v: &[T], perm: &[usize]) -> Vec<T> {
+    perm.par_iter().map(|&p| v[p].clone()).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The magic-number spreads against a bit-by-bit reference.
+    #[test]
+    fn spreads_match_bit_loop() {
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        for _ in 0..1000 {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let (v3, v2) = (x >> 43, x >> 32);
+            let (mut r3, mut r2) = (0u64, 0u64);
+            for b in 0..21 {
+                r3 |= ((v3 >> b) & 1) << (3 * b);
+            }
+            for b in 0..32 {
+                r2 |= ((v2 >> b) & 1) << (2 * b);
+            }
+            assert_eq!(spread3(v3), r3);
+            assert_eq!(spread2(v2), r2);
+        }
+    }
+}

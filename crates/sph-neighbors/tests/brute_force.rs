@@ -1,0 +1,73 @@
+//! Property tests: both searches against an O(N²) brute force and against each other, in
+//! 1, 2 and 3-D, uniform and 100×-varying radii, periodic along all / some / no axes,
+//! uniform and clustered clouds. Neighbour sets must be identical (no tolerance: the
+//! criterion is a strict inequality on the same floating-point distances, and the random
+//! clouds make exact ties at |r| = R vanishingly unlikely).
+
+mod common;
+
+use common::{Case, brute_force, case, sorted_rows};
+use proptest::prelude::*;
+use sph_core::{Dim, Dimension};
+use sph_neighbors::{CellList, FillStrategy, KdTree, NeighborList, NeighborSearch};
+
+fn check_against_brute<const D: usize, S: NeighborSearch<D>>(
+    s: &S,
+    c: &Case<D>,
+) -> Result<NeighborList, TestCaseError>
+where
+    Dim<D>: Dimension<D>,
+{
+    let list = s.build(&c.pos, &c.radii, &c.domain).unwrap();
+    prop_assert_eq!(list.len(), c.pos.len());
+    prop_assert_eq!(
+        sorted_rows(&list),
+        brute_force(&c.pos, &c.radii, &c.domain),
+        "{}",
+        s.name()
+    );
+    Ok(list)
+}
+
+fn both<const D: usize>(c: &Case<D>) -> Result<(), TestCaseError>
+where
+    Dim<D>: Dimension<D>,
+{
+    let cells = check_against_brute(&CellList::default(), c)?;
+    let two_pass = check_against_brute(
+        &CellList {
+            fill: FillStrategy::TwoPass,
+        },
+        c,
+    )?;
+    prop_assert_eq!(
+        &cells,
+        &two_pass,
+        "fill strategies must give bitwise the same table"
+    );
+    let mut tree = check_against_brute(&KdTree::default(), c)?;
+    // The tree's rows are documented as ascending: sorting must not change them.
+    let before = tree.clone();
+    tree.sort_rows();
+    prop_assert_eq!(before, tree);
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(96))]
+
+    #[test]
+    fn matches_brute_force_1d(c in case::<1>(120)) {
+        both(&c)?;
+    }
+
+    #[test]
+    fn matches_brute_force_2d(c in case::<2>(250)) {
+        both(&c)?;
+    }
+
+    #[test]
+    fn matches_brute_force_3d(c in case::<3>(300)) {
+        both(&c)?;
+    }
+}

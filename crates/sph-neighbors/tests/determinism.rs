@@ -1,0 +1,110 @@
+//! Tables are bitwise identical for 1 and 2 threads, and the two searches agree on clouds
+//! large enough to span many parallel chunks (N > 2048 per chunk) and many cells.
+
+mod common;
+
+use common::sorted_rows;
+use sph_core::{Dim, Dimension, Vector};
+use sph_neighbors::cloud::{clustered, uniform};
+use sph_neighbors::{CellList, Domain, FillStrategy, KdTree, NeighborList, NeighborSearch};
+
+fn with_threads<T: Send>(n: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build()
+        .unwrap()
+        .install(f)
+}
+
+fn check<const D: usize>(pos: &[Vector<D>], radii: &[f64], domain: &Domain<D>)
+where
+    Dim<D>: Dimension<D>,
+{
+    let searches: [(&str, Box<dyn NeighborSearch<D>>); 4] = [
+        ("cell/buffered", Box::new(CellList::default())),
+        (
+            "cell/two-pass",
+            Box::new(CellList {
+                fill: FillStrategy::TwoPass,
+            }),
+        ),
+        ("tree/buffered", Box::new(KdTree::default())),
+        (
+            "tree/two-pass",
+            Box::new(KdTree {
+                fill: FillStrategy::TwoPass,
+            }),
+        ),
+    ];
+    let mut tables: Vec<NeighborList> = Vec::new();
+    for (name, s) in &searches {
+        let one = with_threads(1, || s.build(pos, radii, domain).unwrap());
+        let two = with_threads(2, || s.build(pos, radii, domain).unwrap());
+        assert_eq!(one, two, "{name}: 1 and 2 threads differ");
+        tables.push(two);
+    }
+    assert_eq!(tables[0], tables[1]);
+    assert_eq!(tables[2], tables[3]);
+    assert_eq!(
+        sorted_rows(&tables[0]),
+        sorted_rows(&tables[2]),
+        "cell list and tree disagree"
+    );
+    // Sanity: the clouds are sized for tens of neighbours, so a table of empty rows (which two
+    // broken searches could agree on) is ruled out.
+    assert!(
+        tables[0].mean_row_len() > 5.0,
+        "mean row {}",
+        tables[0].mean_row_len()
+    );
+}
+
+#[test]
+fn threads_and_implementations_agree_3d_periodic_uniform() {
+    let (pos, radii) = uniform::<3>(6000, 30.0, 1);
+    let domain = Domain::periodic(Vector::<3>::zeros(), Vector::<3>::repeat(1.0));
+    check(&pos, &radii, &domain);
+}
+
+#[test]
+fn threads_and_implementations_agree_2d_clustered_partly_periodic() {
+    let (pos, radii) = clustered::<2>(6000, 25.0, 2);
+    let domain = Domain::new(
+        Vector::<2>::zeros(),
+        Vector::<2>::repeat(1.0),
+        [false, true],
+    );
+    check(&pos, &radii, &domain);
+}
+
+#[test]
+fn threads_and_implementations_agree_1d_open() {
+    let (pos, radii) = clustered::<1>(5000, 10.0, 3);
+    check(&pos, &radii, &Domain::open());
+}
+
+#[test]
+fn clustered_cloud_keeps_row_lengths_near_target() {
+    // The clustered generator sets R from the analytic density, so the mean gather count
+    // (|r| < R_i only) should be near the target; the symmetric rows are longer. A factor-2
+    // band is loose on purpose: the redraw of points outside the box and the finite sample
+    // bias the estimate, but a wrong density formula would miss by a factor of 10.
+    let (pos, radii) = clustered::<3>(20000, 40.0, 4);
+    let list = CellList::default()
+        .build(&pos, &radii, &Domain::open())
+        .unwrap();
+    let gather: usize = (0..pos.len())
+        .map(|i| {
+            list.row(i)
+                .iter()
+                .filter(|&&j| (pos[i] - pos[j as usize]).norm() < radii[i])
+                .count()
+        })
+        .sum();
+    let mean = gather as f64 / pos.len() as f64;
+    assert!((20.0..80.0).contains(&mean), "mean gather count {mean}");
+    let (rmin, rmax) = radii
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &r| (a.min(r), b.max(r)));
+    assert!(rmax / rmin > 3.0, "radii should vary: {rmin}..{rmax}");
+}
