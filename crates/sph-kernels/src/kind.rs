@@ -11,8 +11,10 @@ use std::str::FromStr;
 /// simulations, we use the fourth order Wendland kernel") and of spec §10's common
 /// configuration.
 ///
-/// Generic code is monomorphised over the kernel type, so an application matches on the kind
-/// once and calls its generic driver with the matching struct ([`crate::WendlandC4`], ...).
+/// A kind is itself a [`crate::Kernel`] (`Kernel<1>`, `<2>`, `<3>`) that dispatches to the
+/// analytic kernel at run time; alternatively an application matches on the kind once and
+/// calls a generic driver with the matching struct ([`crate::WendlandC4`], ...), which
+/// monomorphises the driver per kernel.
 ///
 /// ```
 /// use sph_kernels::KernelKind;

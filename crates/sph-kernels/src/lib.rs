@@ -4,8 +4,9 @@
 //! [`WendlandC2`], [`WendlandC4`] (the paper's kernel and the project default), [`WendlandC6`],
 //! [`CubicSpline`] (M4) and [`QuinticSpline`] (M6), a [`Tabulated`] kernel that wraps any
 //! kernel (for kernels that are costly to evaluate: for the polynomial kernels shipped here
-//! the analytic form is 2–3× faster, see `docs/kernels.md`, "Performance"), a [`KernelKind`] enum so a scene file can name a kernel, and the
-//! ideal-lattice W-sum used by the smoothing-length update ([`lattice_w_sum`],
+//! the analytic form is 2–3× faster, see `docs/kernels.md`, "Performance"), a [`KernelKind`]
+//! enum so a scene file can name a kernel (it also implements [`Kernel`] by run-time
+//! dispatch to the analytic kernels), and the ideal-lattice W-sum used by the smoothing-length update ([`lattice_w_sum`],
 //! [`lattice_n_per_h`], spec §5.3).
 //!
 //! ## Smoothing-length convention

@@ -33,6 +33,10 @@ pub const MAX_SAMPLES: usize = (1 << 24) + 1;
 /// `q ≥ extent`; `w` is clamped to ≥ 0 and `dw/dq` to ≤ 0 because the Hermite cubic of the
 /// last cell undershoots by ~Δq⁶ (NaN still propagates).
 ///
+/// **Speed.** For the short polynomial kernels of this crate the analytic evaluation is 2–3×
+/// faster than this lookup (Wendland C4, 3-D, `benches/kernels.rs`); tabulate kernels that are
+/// expensive to evaluate.
+///
 /// The table depends on `D` (σ_D and, for the Wendland kernels, the polynomial), so the
 /// dimension is a type parameter: `Tabulated<WendlandC4, 3>` implements `Kernel<3>`.
 /// Cloning shares the table.
@@ -50,8 +54,6 @@ pub struct Tabulated<K, const D: usize> {
     kernel: K,
     extent: f64,
     inv_dq: f64,
-    /// Index of the last cell (samples − 2); the clamp keeps q just below `extent` in range.
-    last: usize,
     /// Per cell k (q ∈ [kΔ, (k+1)Δ), t = q/Δ − k): coefficients a₀..a₃ of w(t) and b₀..b₃ of
     /// w'(t), lowest power first.
     cells: Arc<[[f64; 8]]>,
@@ -133,7 +135,6 @@ impl<K: Kernel<D>, const D: usize> Tabulated<K, D> {
             kernel,
             extent,
             inv_dq: intervals as f64 / extent,
-            last: intervals - 1,
             cells,
         }
     }
@@ -153,8 +154,11 @@ impl<K: Kernel<D>, const D: usize> Tabulated<K, D> {
         let x = q * self.inv_dq;
         // `as usize` saturates (negative and NaN give 0); the clamp covers q·(1/Δ) rounding
         // up to the last node just below the support.
-        let i = (x as usize).min(self.last);
-        (&self.cells[i], x - i as f64)
+        // Clamping to `len − 1` (rather than a stored index) lets the compiler drop the
+        // bounds check.
+        let cells = &*self.cells;
+        let i = (x as usize).min(cells.len() - 1);
+        (&cells[i], x - i as f64)
     }
 
     /// Measure the worst-case error against the wrapped kernel at `probes` equally spaced
