@@ -237,10 +237,14 @@ fn initial_guess(l: &GasState, r: &GasState) -> f64 {
 
 /// Solve the Riemann problem with `left` on x < x0 and `right` on x > x0.
 ///
-/// Newton on p* from the adaptive initial guess, safeguarded by a bracket
-/// `[p_lo, p_hi]` with `f(p_lo) < 0 < f(p_hi)` (f is monotone increasing): a Newton step
-/// that leaves the bracket is replaced by bisection. Converged when the relative change of
-/// `p − p_min` is below [`PRESSURE_TOLERANCE`].
+/// The unknown is `q = p* − p_min > 0`. Newton's method runs in `ln q`, starting from the
+/// adaptive initial guess. It is safeguarded by a bracket `[q_lo, q_hi]` with
+/// `f(q_lo) < 0 < f(q_hi)` (f increases monotonically), and a Newton step that leaves the
+/// bracket is replaced by bisection. It has converged when the relative change of q is
+/// below [`PRESSURE_TOLERANCE`]. Working in ln q keeps the convergence fast near
+/// cavitation, where f ∝ q^((γ−1)/(2γ)) is extremely steep for γ → 1 and Newton in p
+/// crawls. It also keeps p* + P∞ of each side at full precision
+/// ([`RiemannSolution::pi_star_left`]).
 ///
 /// Vacuum: the lowest admissible pressure is `p_min = −min(P∞_L, P∞_R)` (0 for gamma-law
 /// gases), where the material with the smaller P∞ has expanded to zero density. If

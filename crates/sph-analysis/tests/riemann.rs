@@ -382,7 +382,7 @@ fn rankine_hugoniot_holds_across_every_shock() {
             }
         }
     }
-    assert!(n >= 8, "only {n} shocks checked");
+    assert_eq!(n, 9, "shocks checked");
 }
 
 /// Across a left (right) fan the invariant u + 2c/(γ−1) (u − 2c/(γ−1)) and the entropy
@@ -429,7 +429,7 @@ fn riemann_invariants_across_every_fan() {
             n += 1;
         }
     }
-    assert!(n >= 6, "only {n} fans checked");
+    assert_eq!(n, 7, "fans checked");
 }
 
 #[test]
