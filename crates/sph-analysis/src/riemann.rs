@@ -374,7 +374,7 @@ pub fn solve(left: &GasState, right: &GasState) -> Result<RiemannSolution, Analy
 }
 
 /// Star density and wave of one side; `sign` is −1 for the left side, +1 for the right
-/// (Toro eqs. 4.50–4.56 and mirror images, in shifted pressures).
+/// (Toro §4.4, left and mirrored right, in shifted pressures).
 fn star_side(s: &GasState, pi_star: f64, u_star: f64, sign: f64) -> (f64, Wave) {
     let g = s.eos.gamma;
     let c = s.sound_speed();
