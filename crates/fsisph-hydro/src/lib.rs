@@ -32,8 +32,8 @@ pub use formulation::{
 };
 pub use material::{DensityUpdate, Material, Materials, check_finite, evaluate_eos};
 pub use smoothing::{IdealH, SmoothingConfig};
-pub use sph::{ClassicSph, SphConfig, particle_dt_vote};
+pub use sph::{ClassicSph, DensitySum, SphConfig, particle_dt_vote};
 pub use viscosity::{
-    AnyViscosity, ArtificialViscosity, LimitedMonaghanGingold, MonaghanGingold, ViscosityPair, ViscousTerms,
-    balsara, curl_magnitude,
+    AnyViscosity, ArtificialViscosity, LimitedMonaghanGingold, MonaghanGingold, ViscosityPair,
+    ViscousTerms, balsara, curl_magnitude,
 };

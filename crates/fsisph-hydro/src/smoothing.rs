@@ -77,7 +77,7 @@ impl IdealH {
     /// Effective n_perh for a measured moment `z = (Σ f |w'|)^{1/D}`.
     pub fn effective_n_per_h(&self, z: f64) -> f64 {
         let w = &self.w;
-        if !(z > w[0]) {
+        if z.is_nan() || z <= w[0] {
             return self.n[0];
         }
         let last = w.len() - 1;

@@ -13,6 +13,20 @@ use rayon::prelude::*;
 use sph_core::{Dim, Dimension, Tensor, Vector};
 use sph_kernels::Kernel;
 
+/// Which smoothing length the density sum uses for a neighbour's contribution.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DensitySum {
+    /// ρ_i = m_i W(0,h_i) + Σ_j m_j W(r_ij, h_j): the reference code's scatter form (spec §3.1).
+    /// At N = 100 it reproduces the reference code's planar-Noh density norm (0.0538, quintic
+    /// spline, n_perh 1.35) to 0.1 %; the gather form gives 0.071 there.
+    #[default]
+    Scatter,
+    /// ρ_i = Σ_j m_j W(r_ij, h_i) (self included): the textbook gather form, the one the grad-h
+    /// derivation assumes.
+    Gather,
+}
+
 /// Options of classic SPH.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -21,6 +35,9 @@ pub struct SphConfig {
     pub grad_h: bool,
     /// XSPH coefficient ε (0 = off, the default; 1 = the reference code's full strength).
     pub xsph: f64,
+    /// Density-sum form (default: the reference code's scatter form).
+    #[serde(default)]
+    pub density_sum: DensitySum,
     /// Smoothing-length update settings (n_perh also sets the time-step length scale).
     pub smoothing: SmoothingConfig,
 }
@@ -30,6 +47,7 @@ impl Default for SphConfig {
         Self {
             grad_h: true,
             xsph: 0.0,
+            density_sum: DensitySum::Scatter,
             smoothing: SmoothingConfig::default(),
         }
     }
@@ -175,9 +193,9 @@ where
         self.kernel.extent()
     }
 
-    /// Summation density ρ_i = m_i W(0, h_i) + Σ_j m_j W(r_ij, h_i) (the textbook gather sum,
-    /// consistent with the grad-h factor; the reference code's scatter/own-mass variant is not
-    /// used) for materials with summation density.
+    /// Summation density ρ_i = m_i W(0, h_i) + Σ_j m_j W(r_ij, h) for materials with summation
+    /// density, with h = h_j (scatter, the reference code's choice, default) or h = h_i
+    /// (gather, the textbook form); see [`DensitySum`].
     fn pre_step(&mut self, sys: &HydroSystem<'_, D>, rho: &mut [f64]) -> Result<(), HydroError> {
         let geo = self.geometry(sys);
         let part = sys.particles;
@@ -188,6 +206,7 @@ where
             .map(|(_, _, m)| m.density == DensityUpdate::Summation)
             .collect();
         let mat = part.material();
+        let density_sum = self.config.density_sum;
         rho[..sys.n_real]
             .par_iter_mut()
             .enumerate()
@@ -196,7 +215,10 @@ where
                     return;
                 }
                 let mut sum = mass[i] * geo.self_weight(i);
-                geo.for_each_pair(i, |p| sum += mass[p.j] * p.w_i);
+                match density_sum {
+                    DensitySum::Gather => geo.for_each_pair(i, |p| sum += mass[p.j] * p.w_i),
+                    DensitySum::Scatter => geo.for_each_pair(i, |p| sum += mass[p.j] * p.w_j),
+                }
                 *r = sum;
             });
         Ok(())

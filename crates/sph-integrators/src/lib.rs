@@ -36,6 +36,9 @@
 //! assert!(((sim.total_energy() - e0) / e0).abs() < 1e-13);
 //! ```
 
+// `!(x > 0.0)` is deliberate throughout: it rejects NaN as well as non-positive values.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 mod packages;
 mod simulation;
 

@@ -9,8 +9,9 @@ use fsisph_hydro::{
 };
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use sph_core::{Dim, Dimension, Particles, Vector};
+use sph_core::{Dim, Dimension, Particles, SymTensor, Vector};
 use sph_neighbors::{Domain, NeighborError, NeighborSearch, VerletList};
+use sph_strength::{StrengthState, advance_stress};
 use thiserror::Error;
 
 /// Which integrator advances the state.
@@ -687,6 +688,41 @@ where
             .enumerate()
             .for_each(|(i, r)| *r = base.rho()[i] + d.drhodt[i] * dt);
         f.h[..n].copy_from_slice(&d.h_ideal);
+        // Deviatoric stress (spec §6): S ← S⁰ + Δt Ṡ, the 3-D trace removed, then von Mises
+        // radial return with the material's μ and Y at the new state. Fluids keep S = 0.
+        if let (Some(rate), Some(s_out), Some(eps_out), Some(s0), Some(eps0)) = (
+            d.dsdt.as_ref(),
+            f.stress,
+            f.plastic_strain,
+            base.stress(),
+            base.plastic_strain(),
+        ) {
+            let (rho, u, mat) = (&*f.rho, &*f.u, &*f.material);
+            let materials = &self.materials;
+            s_out[..n]
+                .par_iter_mut()
+                .zip(eps_out[..n].par_iter_mut())
+                .enumerate()
+                .for_each(|(i, (s, eps))| {
+                    let Ok(m) = materials.get(mat[i]) else { return };
+                    match m.strength.as_ref().filter(|st| st.is_solid()) {
+                        Some(model) => {
+                            let p = m.eos.pressure(rho[i], u[i]);
+                            let mut state = StrengthState::new(rho[i], u[i], p);
+                            state.plastic_strain = eps0[i];
+                            let mu = model.shear_modulus(&state);
+                            let y = model.yield_strength(&state);
+                            let r = advance_stress(&s0[i], &rate[i], dt, mu, y);
+                            *s = r.stress;
+                            *eps = eps0[i] + r.plastic_strain_increment;
+                        }
+                        None => {
+                            *s = SymTensor::zeros();
+                            *eps = eps0[i];
+                        }
+                    }
+                });
+        }
     }
 
     fn step_rk2(&mut self, t_stop: f64) -> Result<StepInfo, IntegratorError> {
