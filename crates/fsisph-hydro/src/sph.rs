@@ -144,6 +144,28 @@ where
         }
     }
 
+    /// Make the previous evaluation's velocity gradient the viscosity's copy (spec §2.2: the
+    /// AV lags the hydro by one evaluation) and compute the Balsara factors from it. Done at
+    /// the start of `evaluate`, so every later pass until the next evaluation (the compatible
+    /// energy passes) sees exactly the fields this evaluation used, however often the
+    /// integrator refreshes the derived fields in between.
+    fn promote_velocity_gradient(&mut self, sys: &HydroSystem<'_, D>, thermo: &Thermo) {
+        let n = sys.particles.len();
+        if self.grad_v_next.len() == sys.n_real {
+            std::mem::swap(&mut self.grad_v_lag, &mut self.grad_v_next);
+        }
+        self.grad_v_lag.resize(n, Tensor::<D>::zeros());
+        sys.ghosts.copy_tensor(sys.n_real, &mut self.grad_v_lag);
+        self.balsara.resize(n, 1.0);
+        if self.viscosity.uses_balsara() {
+            let eps2 = self.viscosity.epsilon2();
+            let h = sys.particles.h();
+            let gv = &self.grad_v_lag;
+            let c = &thermo.sound_speed;
+            par_fill(&mut self.balsara, |i| balsara(&gv[i], c[i], h[i], eps2));
+        }
+    }
+
     #[inline(always)]
     fn balsara_at(&self, i: usize) -> f64 {
         if self.viscosity.uses_balsara() {
@@ -268,20 +290,6 @@ where
         } else {
             self.omega.iter_mut().for_each(|o| *o = 1.0);
         }
-        // Promote the last evaluation's velocity gradient to the viscosity's copy (spec §2.2).
-        if self.grad_v_next.len() == sys.n_real {
-            std::mem::swap(&mut self.grad_v_lag, &mut self.grad_v_next);
-        }
-        self.grad_v_lag.resize(n, Tensor::<D>::zeros());
-        sys.ghosts.copy_tensor(sys.n_real, &mut self.grad_v_lag);
-        self.balsara.resize(n, 1.0);
-        if self.viscosity.uses_balsara() {
-            let eps2 = self.viscosity.epsilon2();
-            let h = sys.particles.h();
-            let gv = &self.grad_v_lag;
-            let c = &thermo.sound_speed;
-            par_fill(&mut self.balsara, |i| balsara(&gv[i], c[i], h[i], eps2));
-        }
         Ok(())
     }
 
@@ -295,6 +303,7 @@ where
         if out.len() != n_real {
             *out = Derivatives::zeros(n_real);
         }
+        self.promote_velocity_gradient(sys, thermo);
         let geo = self.geometry(sys);
         let part = sys.particles;
         let (mass, rho, vel, h, mat) = (
@@ -453,17 +462,25 @@ where
     }
 
     fn save_state(&self) -> Vec<f64> {
-        // Layout: [n_lag, n_next, lag tensors..., next tensors...] (column-major entries).
-        let mut out = vec![self.grad_v_lag.len() as f64, self.grad_v_next.len() as f64];
+        // Layout: [n_lag, n_next, n_balsara, lag tensors..., next tensors..., balsara...]
+        // (tensors column-major). These are the fields the compatible passes after the last
+        // evaluation read and that cannot be recomputed from the particles.
+        let mut out = vec![
+            self.grad_v_lag.len() as f64,
+            self.grad_v_next.len() as f64,
+            self.balsara.len() as f64,
+        ];
         for t in self.grad_v_lag.iter().chain(&self.grad_v_next) {
             out.extend_from_slice(t.as_slice());
         }
+        out.extend_from_slice(&self.balsara);
         out
     }
 
     fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError> {
         self.grad_v_lag.clear();
         self.grad_v_next.clear();
+        self.balsara.clear();
         if data.is_empty() {
             return Ok(());
         }
@@ -472,19 +489,19 @@ where
             value: data.len() as f64,
             allowed: "the layout written by save_state",
         };
-        if data.len() < 2 {
+        if data.len() < 3 {
             return Err(bad());
         }
-        let (n_lag, n_next) = (data[0] as usize, data[1] as usize);
+        let (n_lag, n_next, n_bal) = (data[0] as usize, data[1] as usize, data[2] as usize);
         let dd = D * D;
-        if data.len() != 2 + (n_lag + n_next) * dd {
+        if data.len() != 3 + (n_lag + n_next) * dd + n_bal {
             return Err(bad());
         }
-        let mut chunks = data[2..]
-            .chunks_exact(dd)
-            .map(Tensor::<D>::from_column_slice);
+        let (tensors, bal) = data[3..].split_at((n_lag + n_next) * dd);
+        let mut chunks = tensors.chunks_exact(dd).map(Tensor::<D>::from_column_slice);
         self.grad_v_lag.extend(chunks.by_ref().take(n_lag));
         self.grad_v_next.extend(chunks);
+        self.balsara.extend_from_slice(bal);
         Ok(())
     }
 

@@ -183,6 +183,9 @@ pub struct Simulation<const D: usize, F, S> {
     config: IntegratorConfig,
     radii: Vec<f64>,
     rebuilds: usize,
+    /// After a restore, the leapfrog must rebuild the derived fields of the last evaluation's
+    /// state before its first kick.
+    refresh_eval_state: bool,
 }
 
 impl<const D: usize, F: Formulation<D>, S: NeighborSearch<D>> Simulation<D, F, S>
@@ -266,6 +269,7 @@ where
             config,
             radii: Vec::new(),
             rebuilds: 0,
+            refresh_eval_state: false,
         })
     }
 
@@ -398,6 +402,7 @@ where
         self.particles = particles;
         self.state = state;
         self.search.invalidate();
+        self.refresh_eval_state = true;
         Ok(())
     }
 
@@ -766,6 +771,14 @@ where
     fn step_kdk(&mut self, t_stop: f64) -> Result<StepInfo, IntegratorError> {
         // The state holds the synchronised (x_n, v_n, u_n); the last evaluation was made on
         // (x_n, v_eval, u_eval) and the formulation still holds that evaluation's fields.
+        if std::mem::take(&mut self.refresh_eval_state) {
+            // Recompute pressures, sound speeds and correction factors of the last
+            // evaluation's state (positions unchanged since, so the summations give the same
+            // bits): the first kick's compatible pass needs exactly those.
+            self.swap_eval_state();
+            self.prepare(true)?;
+            self.swap_eval_state();
+        }
         let (dt, vote) = self.choose_dt(t_stop)?;
         let n = self.n_real;
         let d = std::mem::take(&mut self.state.derivs);
