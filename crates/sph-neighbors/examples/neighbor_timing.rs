@@ -55,6 +55,8 @@ where
     let mut list = NeighborList::new();
     for _ in 0..reps {
         // A fresh table each time: the figure includes allocating and faulting in the table.
+        // The previous one is freed first so that peak RSS reflects a single table.
+        drop(std::mem::take(&mut list));
         let t = Instant::now();
         list = s.build(&pos, &radii, &domain).expect("valid cloud");
         times.push(t.elapsed().as_secs_f64());
