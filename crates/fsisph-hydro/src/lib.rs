@@ -20,7 +20,9 @@
 mod engine;
 mod error;
 mod formulation;
+pub mod fsisph;
 mod material;
+mod psph;
 mod smoothing;
 mod sph;
 mod viscosity;
@@ -30,7 +32,16 @@ pub use error::HydroError;
 pub use formulation::{
     Derivatives, DtVote, Formulation, GhostMap, HydroSystem, Thermo, owen_weight,
 };
+pub use fsisph::interface::{
+    AcousticHllc, ConditionKind, InterfaceCondition, InterfaceMethod, InterfacePair,
+    InterfaceState, InterfaceVelocity, ModulusWeighted, NoSlip, SideStress, Slip,
+};
+pub use fsisph::{
+    DensityDiffusion, EnergyPartition, Fsisph, FsisphConfig, InterfaceConditions, InterfaceStress,
+    PairCondition, ViscosityReduction,
+};
 pub use material::{DensityUpdate, Material, Materials, check_finite, evaluate_eos};
+pub use psph::{Psph, PsphConfig};
 pub use smoothing::{IdealH, SmoothingConfig};
 pub use sph::{ClassicSph, DensitySum, SphConfig, particle_dt_vote};
 pub use viscosity::{

@@ -1,0 +1,259 @@
+//! Pieces shared by PSPH and FSISPH beside the pair engine: summation densities, the
+//! linearly corrected velocity gradient, the ideal-h moment, the time-step diagnostics and the
+//! lagged-field bookkeeping (the same conventions as classic SPH, spec §3.1, §5.3).
+
+use crate::engine::{Pair, PairGeometry};
+use crate::error::HydroError;
+use crate::formulation::{Derivatives, HydroSystem};
+use crate::material::DensityUpdate;
+use crate::smoothing::IdealH;
+use rayon::prelude::*;
+use sph_core::{Dim, Dimension, Tensor, Vector};
+use sph_kernels::Kernel;
+
+/// Per-particle accumulator of the kinematic sums of a force loop.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct KinAcc<const D: usize> {
+    /// −Σ w_j (δv_ij ⊗ ∇W_i).
+    pub a: Tensor<D>,
+    /// −Σ w_j (r_ij ⊗ ∇W_i).
+    pub m: Tensor<D>,
+    pub n_nb: usize,
+    pub moment: f64,
+    pub max_q: f64,
+    pub max_vij: f64,
+}
+
+impl<const D: usize> Default for KinAcc<D> {
+    fn default() -> Self {
+        Self {
+            a: Tensor::<D>::zeros(),
+            m: Tensor::<D>::zeros(),
+            n_nb: 0,
+            moment: 0.0,
+            max_q: 0.0,
+            max_vij: 0.0,
+        }
+    }
+}
+
+impl<const D: usize> KinAcc<D> {
+    /// Classic mass-weighted pieces (spec §3.1, continuity): w_j = m_j, δv = v_ij.
+    #[inline(always)]
+    pub fn add(
+        &mut self,
+        sys: &HydroSystem<'_, D>,
+        i: usize,
+        p: &Pair<D>,
+        v_ij: &Vector<D>,
+        q_i: f64,
+    ) {
+        let mj = sys.particles.mass()[p.j];
+        self.add_weighted(sys, i, p, mj, v_ij, q_i, v_ij.norm());
+    }
+
+    /// General form: A −= w δv ⊗ ∇W_i, M −= w r_ij ⊗ ∇W_i, plus the ideal-h moment and the
+    /// time-step diagnostics.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn add_weighted(
+        &mut self,
+        sys: &HydroSystem<'_, D>,
+        i: usize,
+        p: &Pair<D>,
+        w: f64,
+        dv: &Vector<D>,
+        q_i: f64,
+        vij: f64,
+    ) {
+        let part = sys.particles;
+        let (mass, rho, mat) = (part.mass(), part.rho(), part.material());
+        let j = p.j;
+        self.a -= (dv * p.grad_i.transpose()) * w;
+        self.m -= (p.r_ij * p.grad_i.transpose()) * w;
+        if p.w_i > 0.0 {
+            self.n_nb += 1;
+        }
+        // Ideal-h moment: f_ij = 1 within a material, the volume ratio across (spec §5.3).
+        let f = if mat[i] == mat[j] {
+            1.0
+        } else {
+            mass[j] * rho[i] / (mass[i] * rho[j])
+        };
+        self.moment += f * p.dwdq_i.abs();
+        self.max_q = self.max_q.max(q_i);
+        self.max_vij = self.max_vij.max(vij);
+    }
+}
+
+/// Fill grad_v (A M⁻¹ when M is well conditioned and there are more than 2^D neighbours,
+/// else A·`fallback(i)`), drhodt = −ρ tr(∇v), h_ideal, max_q, max_vij and dxdt = v.
+pub(crate) fn finish_kinematics<const D: usize>(
+    sys: &HydroSystem<'_, D>,
+    ideal: &IdealH,
+    accs: &[KinAcc<D>],
+    fallback: impl Fn(usize) -> f64 + Sync,
+    out: &mut Derivatives<D>,
+) where
+    Dim<D>: Dimension<D>,
+{
+    let part = sys.particles;
+    let (rho, h, vel) = (part.rho(), part.h(), part.vel());
+    let two_d = 1usize << D;
+    out.grad_v
+        .par_iter_mut()
+        .zip(out.drhodt.par_iter_mut())
+        .enumerate()
+        .for_each(|(i, (g, dr))| {
+            let a = &accs[i];
+            let corrected = if a.n_nb > two_d && Dim::<D>::determinant(&a.m).abs() > 1e-10 {
+                Dim::<D>::inverse(&a.m).map(|minv| a.a * minv)
+            } else {
+                None
+            };
+            *g = corrected.unwrap_or(a.a * fallback(i));
+            *dr = -rho[i] * g.trace();
+        });
+    out.h_ideal.par_iter_mut().enumerate().for_each(|(i, hn)| {
+        let z = match D {
+            1 => accs[i].moment,
+            2 => accs[i].moment.sqrt(),
+            _ => accs[i].moment.cbrt(),
+        };
+        *hn = ideal.relax(h[i], z);
+    });
+    for (i, a) in accs.iter().enumerate() {
+        out.max_q[i] = a.max_q;
+        out.max_vij[i] = a.max_vij;
+        out.dxdt[i] = vel[i];
+    }
+}
+
+/// Summation density for the real particles of materials with [`DensityUpdate::Summation`]:
+/// ρ_i = m_i W(0, h_i) + Σ_j m̂_j W(r_ij, h_i) (gather with h_i). With `fsi` the neighbours
+/// of another material count with i's own mass, m̂_j = m_i (the reference code's
+/// FSISumMassDensity, spec §1.8: no smearing of the density across a contact); otherwise
+/// m̂_j = m_j (textbook SPH).
+pub(crate) fn summation_density<const D: usize, K: Kernel<D>>(
+    sys: &HydroSystem<'_, D>,
+    geo: &PairGeometry<'_, D, K>,
+    fsi: bool,
+    rho: &mut [f64],
+) {
+    let part = sys.particles;
+    let (mass, mat) = (part.mass(), part.material());
+    let summation: Vec<bool> = sys
+        .materials
+        .iter()
+        .map(|(_, _, m)| m.density == DensityUpdate::Summation)
+        .collect();
+    rho[..sys.n_real]
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(i, r)| {
+            if !summation[mat[i].index()] {
+                return;
+            }
+            let mut sum = mass[i] * geo.self_weight(i);
+            geo.for_each_pair(i, |p| {
+                let m = if fsi && mat[p.j] != mat[i] {
+                    mass[i]
+                } else {
+                    mass[p.j]
+                };
+                sum += m * p.w_i;
+            });
+            *r = sum;
+        });
+}
+
+/// Promote the last evaluation's tensor field to the copy the next evaluation reads (the
+/// lag of spec §2.2) and mirror it onto the ghosts.
+pub(crate) fn lag_promote<const D: usize>(
+    sys: &HydroSystem<'_, D>,
+    lag: &mut Vec<Tensor<D>>,
+    next: &mut Vec<Tensor<D>>,
+) {
+    if next.len() == sys.n_real {
+        std::mem::swap(lag, next);
+        // A second state update without an evaluation in between (RK2's predictor) must
+        // keep this copy, not swap back to the older one.
+        next.clear();
+    }
+    lag.resize(sys.particles.len(), Tensor::<D>::zeros());
+    sys.ghosts.copy_tensor(sys.n_real, lag);
+}
+
+/// Flatten tensor fields: [count, len_0, .., len_{k-1}, entries...] (column-major).
+pub(crate) fn save_tensors<const D: usize>(fields: &[&Vec<Tensor<D>>]) -> Vec<f64> {
+    let mut out = vec![fields.len() as f64];
+    out.extend(fields.iter().map(|f| f.len() as f64));
+    for f in fields {
+        for t in f.iter() {
+            out.extend_from_slice(t.as_slice());
+        }
+    }
+    out
+}
+
+/// Inverse of [`save_tensors`]; an empty slice gives `k` empty fields.
+pub(crate) fn restore_tensors<const D: usize>(
+    data: &[f64],
+    k: usize,
+) -> Result<Vec<Vec<Tensor<D>>>, HydroError> {
+    if data.is_empty() {
+        return Ok(vec![Vec::new(); k]);
+    }
+    let bad = || HydroError::OutOfRange {
+        key: "formulation state",
+        value: data.len() as f64,
+        allowed: "the layout written by save_state",
+    };
+    if data[0] as usize != k || data.len() < 1 + k {
+        return Err(bad());
+    }
+    let lens: Vec<usize> = data[1..1 + k].iter().map(|&x| x as usize).collect();
+    let dd = D * D;
+    if data.len() != 1 + k + lens.iter().sum::<usize>() * dd {
+        return Err(bad());
+    }
+    let mut chunks = data[1 + k..]
+        .chunks_exact(dd)
+        .map(Tensor::<D>::from_column_slice);
+    Ok(lens
+        .iter()
+        .map(|&n| chunks.by_ref().take(n).collect())
+        .collect())
+}
+
+/// Error for the first non-finite du/dt or dv/dt.
+pub(crate) fn check_derivatives<const D: usize>(
+    sys: &HydroSystem<'_, D>,
+    out: &Derivatives<D>,
+) -> Result<(), HydroError> {
+    let part = sys.particles;
+    crate::material::check_finite(part, sys.materials, "du/dt", &out.dudt)?;
+    crate::material::check_finite(part, sys.materials, "drho/dt", &out.drhodt)?;
+    if let Some(i) = out
+        .dvdt
+        .iter()
+        .position(|a| !a.iter().all(|x| x.is_finite()))
+    {
+        return Err(HydroError::NonFinite {
+            field: "dv/dt",
+            index: i,
+            id: part.id()[i],
+            material: sys
+                .materials
+                .name(part.material()[i])
+                .unwrap_or("?")
+                .to_string(),
+            value: out.dvdt[i]
+                .iter()
+                .copied()
+                .find(|x| !x.is_finite())
+                .unwrap_or(f64::NAN),
+        });
+    }
+    Ok(())
+}

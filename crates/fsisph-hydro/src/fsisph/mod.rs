@@ -1,0 +1,1001 @@
+//! FSISPH (Pearl, Raskin & Owen; paper §III, spec §1): a density–energy SPH for materials of
+//! very different density and compressibility, with an interface velocity in continuity and
+//! energy, slip/no-slip interface conditions, conservative diffusion, interface normals, a
+//! viscosity reduced across slip interfaces and deviatoric stress for solids.
+//!
+//! Per pair (i, j), seen from i, with ∇W_i, ∇W_j both gradients w.r.t. r_i (spec §0):
+//!
+//! * acceleration (eq. 8–9): a_i = σ_i ∇W_i/(ρ_iρ_j) − ½Π∇W_i, a_j likewise with ∇W_j,
+//!   v̇_i = Σ_j m_j (a_i + a_j) (the sign of eq. 9 corrected for the convention, §1.12 item 3);
+//! * continuity (eq. 11, sign corrected): ρ̇_i = 2ρ_i Σ_j V_j (v_i − v*_i)·∇W_i;
+//! * consistent work (eq. 12, sign corrected): e_i = −2 a_i·(v_i − v*_i), u̇⁰_i = Σ_j m_j e_i;
+//! * compatible energy: f_ij (eq. 13) or the defect split (spec §1.7) of v_ij^½·A_ij,
+//!   A_ij = −(a_i + a_j), which conserves Σ m(½v² + u) to round-off.
+//!
+//! Options are in [`FsisphConfig`]; the presets are [`FsisphConfig::paper`] and
+//! [`FsisphConfig::hllc`].
+
+mod config;
+pub mod interface;
+pub(crate) mod kinematics;
+
+pub use config::{
+    DensityDiffusion, EnergyPartition, FsisphConfig, InterfaceConditions, InterfaceStress,
+    PairCondition, ViscosityReduction,
+};
+
+use crate::engine::{Pair, PairGeometry, par_fill};
+use crate::error::HydroError;
+use crate::formulation::{Derivatives, DtVote, Formulation, HydroSystem, Thermo};
+use crate::material::evaluate_eos;
+use crate::smoothing::IdealH;
+use crate::sph::particle_dt_vote;
+use crate::viscosity::{ArtificialViscosity, ViscosityPair, balsara};
+use interface::{
+    ConditionKind, InterfaceCondition, InterfaceMethod, InterfacePair, InterfaceState, NoSlip,
+    SideStress,
+};
+use kinematics::{KinAcc, finish_kinematics, lag_promote, summation_density};
+use rayon::prelude::*;
+use sph_core::{Dim, Dimension, SymTensor, Tensor, Vector};
+use sph_kernels::Kernel;
+use sph_strength::{StrengthState, jaumann_rate};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+
+/// Machine ε, the reference code's "tiny".
+const TINY: f64 = f64::EPSILON;
+/// ε² of the diffusion denominators r² + ε² h̄² (the viscosity's 1e-2, spec §2.1).
+const DIFF_EPS2: f64 = 1e-2;
+
+/// The FSISPH formulation over kernel `K` and viscosity `Q`.
+#[derive(Debug)]
+pub struct Fsisph<const D: usize, K, Q> {
+    kernel: K,
+    viscosity: Q,
+    config: FsisphConfig,
+    ideal_h: IdealH,
+    n_mat: usize,
+    /// Condition of each material pair (row-major n_mat × n_mat, symmetric).
+    conditions: Vec<ConditionKind>,
+    solid: Vec<bool>,
+    /// P-wave modulus K + 4μ/3 and shear modulus μ (real and ghost particles).
+    modulus: Vec<f64>,
+    shear: Vec<f64>,
+    balsara: Vec<f64>,
+    grad_v_lag: Vec<Tensor<D>>,
+    grad_v_next: Vec<Tensor<D>>,
+    normal_lag: Vec<Vector<D>>,
+    normal_next: Vec<Vector<D>>,
+    smooth_lag: Vec<f64>,
+    smooth_next: Vec<f64>,
+    grad_p_lag: Vec<Vector<D>>,
+    grad_p_next: Vec<Vector<D>>,
+    /// Half-step velocities of the last evaluation (paper eq. 10), real and ghost.
+    v_loop: Vec<Vector<D>>,
+    multi: bool,
+    strength: bool,
+    dt_hint: AtomicU64,
+    interface_pairs: AtomicUsize,
+}
+
+/// The acceleration pieces of one pair.
+struct PairAccel<const D: usize> {
+    a_i: Vector<D>,
+    a_j: Vector<D>,
+    q_i: f64,
+    same: bool,
+    cond: ConditionKind,
+}
+
+#[derive(Clone, Copy)]
+struct Acc<const D: usize> {
+    dv: Vector<D>,
+    du: f64,
+    div: f64,
+    drho_diff: f64,
+    kin: KinAcc<D>,
+    a_loc: Tensor<D>,
+    m_loc: Tensor<D>,
+    normal: Vector<D>,
+    sm_num: f64,
+    sm_den: f64,
+    gp: Vector<D>,
+    n_iface: usize,
+}
+
+impl<const D: usize> Default for Acc<D> {
+    fn default() -> Self {
+        Self {
+            dv: Vector::<D>::zeros(),
+            du: 0.0,
+            div: 0.0,
+            drho_diff: 0.0,
+            kin: KinAcc::default(),
+            a_loc: Tensor::<D>::zeros(),
+            m_loc: Tensor::<D>::zeros(),
+            normal: Vector::<D>::zeros(),
+            sm_num: 0.0,
+            sm_den: 0.0,
+            gp: Vector::<D>::zeros(),
+            n_iface: 0,
+        }
+    }
+}
+
+impl<const D: usize, K: Kernel<D>, Q: ArtificialViscosity<D>> Fsisph<D, K, Q>
+where
+    Dim<D>: Dimension<D>,
+{
+    /// An FSISPH formulation; the configuration is validated.
+    pub fn new(kernel: K, viscosity: Q, config: FsisphConfig) -> Result<Self, HydroError> {
+        config.validate()?;
+        let ideal_h = IdealH::new::<K, D>(&kernel, config.smoothing);
+        Ok(Self {
+            kernel,
+            viscosity,
+            config,
+            ideal_h,
+            n_mat: 0,
+            conditions: Vec::new(),
+            solid: Vec::new(),
+            modulus: Vec::new(),
+            shear: Vec::new(),
+            balsara: Vec::new(),
+            grad_v_lag: Vec::new(),
+            grad_v_next: Vec::new(),
+            normal_lag: Vec::new(),
+            normal_next: Vec::new(),
+            smooth_lag: Vec::new(),
+            smooth_next: Vec::new(),
+            grad_p_lag: Vec::new(),
+            grad_p_next: Vec::new(),
+            v_loop: Vec::new(),
+            multi: false,
+            strength: false,
+            dt_hint: AtomicU64::new(0f64.to_bits()),
+            interface_pairs: AtomicUsize::new(0),
+        })
+    }
+
+    /// The options.
+    pub fn config(&self) -> &FsisphConfig {
+        &self.config
+    }
+
+    /// Unit interface normals of the last evaluation (eq. 24, outward; zero away from
+    /// interfaces). They are used by the next evaluation.
+    pub fn normals(&self) -> &[Vector<D>] {
+        if self.normal_next.is_empty() {
+            &self.normal_lag
+        } else {
+            &self.normal_next
+        }
+    }
+
+    /// True if the last `update_aux` saw more than one material (otherwise all interface work
+    /// is skipped).
+    pub fn is_multi_material(&self) -> bool {
+        self.multi
+    }
+
+    /// Number of different-material pair visits in the last evaluation (0 for one material).
+    pub fn interface_pair_count(&self) -> usize {
+        self.interface_pairs.load(Ordering::Relaxed)
+    }
+
+    /// Set the Δt used by the half-step velocity of eq. 10 for the next evaluation (by
+    /// default the last time-step vote of this formulation).
+    pub fn set_step_hint(&self, dt: f64) {
+        self.dt_hint.store(dt.to_bits(), Ordering::Relaxed);
+    }
+
+    fn need_grad_p(&self) -> bool {
+        matches!(self.config.interface_state, InterfaceMethod::Hllc)
+            || matches!(
+                self.config.density_diffusion,
+                config::DensityDiffusion::VelocityInterface { coefficient } if coefficient > 0.0
+            )
+    }
+
+    /// Resolve the per-pair condition table against the scene's materials.
+    fn resolve(&mut self, sys: &HydroSystem<'_, D>) -> Result<(), HydroError> {
+        let n = sys.materials.len();
+        self.n_mat = n;
+        self.conditions = vec![self.config.conditions.default; n * n];
+        for pc in &self.config.conditions.pairs {
+            let id = |name: &String| {
+                sys.materials
+                    .by_name(name)
+                    .ok_or_else(|| HydroError::UnsupportedMaterial {
+                        formulation: "fsisph",
+                        material: name.clone(),
+                        reason: "named in `conditions.pairs` but not a material of the scene"
+                            .into(),
+                    })
+            };
+            let a = id(&pc.materials[0])?.index();
+            let b = id(&pc.materials[1])?.index();
+            self.conditions[a * n + b] = pc.condition;
+            self.conditions[b * n + a] = pc.condition;
+        }
+        self.solid = sys.materials.iter().map(|(_, _, m)| m.is_solid()).collect();
+        Ok(())
+    }
+
+    /// Pressure of i and j linearly reconstructed to the pair mid-point with the lagged
+    /// pressure gradient and a van Leer limiter (spec §1.5g). Symmetric under i ↔ j.
+    #[inline(always)]
+    fn reconstruct(&self, pr: &[f64], i: usize, j: usize, r_ij: &Vector<D>) -> (f64, f64) {
+        let (yi, yj) = (pr[i], pr[j]);
+        let d0 = yi - yj;
+        if d0 == 0.0 || self.grad_p_lag.len() <= i.max(j) {
+            return (yi, yj);
+        }
+        let di = 0.5 * self.grad_p_lag[i].dot(r_ij);
+        let dj = 0.5 * self.grad_p_lag[j].dot(r_ij);
+        let d0s = if d0.abs() < TINY {
+            TINY.copysign(d0)
+        } else {
+            d0
+        };
+        let lim = |x: f64| {
+            if x > 0.0 {
+                (4.0 * x / ((1.0 + x) * (1.0 + x))).min(1.0)
+            } else {
+                0.0
+            }
+        };
+        let phi = 0.5 * (lim(2.0 * di / d0s) + lim(2.0 * dj / d0s));
+        (yi - phi * di, yj + phi * dj)
+    }
+
+    #[inline(always)]
+    fn side(
+        &self,
+        sys: &HydroSystem<'_, D>,
+        thermo: &Thermo,
+        k: usize,
+        same: bool,
+    ) -> SideStress<D> {
+        let part = sys.particles;
+        let mk = part.material()[k].index();
+        let p = if same {
+            thermo.pressure[k]
+        } else {
+            thermo.pressure[k].max(self.config.interface_pmin)
+        };
+        let s = if self.strength && self.solid[mk] && (same || !self.config.zero_interface_deviator)
+        {
+            part.stress().map(|s| s[k])
+        } else {
+            None
+        };
+        SideStress { p, s }
+    }
+
+    /// Viscosity reduction factor of a slip pair (eq. 27 corrected, or spec §1.9).
+    #[inline(always)]
+    fn reduction(&self, i: usize, j: usize, v_ij: &Vector<D>) -> f64 {
+        let vn = v_ij.norm();
+        if vn == 0.0 || self.normal_lag.len() <= i.max(j) {
+            return 1.0;
+        }
+        let (ni, nj) = (self.normal_lag[i], self.normal_lag[j]);
+        if ni == Vector::<D>::zeros() || nj == Vector::<D>::zeros() {
+            return 1.0;
+        }
+        let vh = v_ij / vn;
+        match self.config.viscosity_reduction {
+            ViscosityReduction::Off => 1.0,
+            ViscosityReduction::Normals => {
+                // n_i points out of i's material (towards j), n_j out of j's: an approaching
+                // pair has n_i·v̂ > 0 and n_j·v̂ < 0, a sliding pair has both ≈ 0.
+                ni.dot(&vh).max(0.0) * (-(nj.dot(&vh))).max(0.0)
+            }
+            ViscosityReduction::Ramped => {
+                let (si, sj) = (self.smooth_lag[i], self.smooth_lag[j]);
+                let (smax, smin) = (si.max(sj), si.min(sj));
+                let sigma = (1.0 - 10.0 * (0.97 - smax).clamp(0.0, 0.10))
+                    * (1.0 - 5.0 * (0.90 - smin).clamp(0.0, 0.20));
+                let nij = nj * sj - ni * si;
+                let nn = nij.norm();
+                let f = if nn > 0.0 {
+                    (nij / nn).dot(&vh).abs()
+                } else {
+                    1.0
+                };
+                (1.0 - sigma) + sigma * f * f
+            }
+        }
+    }
+
+    /// Accelerations a_i, a_j of eq. 8 for one pair.
+    #[inline(always)]
+    fn accel(
+        &self,
+        sys: &HydroSystem<'_, D>,
+        thermo: &Thermo,
+        i: usize,
+        p: &Pair<D>,
+    ) -> PairAccel<D> {
+        let part = sys.particles;
+        let (rho, vel, h, mat) = (part.rho(), part.vel(), part.h(), part.material());
+        let j = p.j;
+        let (mi, mj) = (mat[i].index(), mat[j].index());
+        let same = mi == mj;
+        let cond = if same {
+            ConditionKind::NoSlip
+        } else {
+            self.conditions[mi * self.n_mat + mj]
+        };
+        let v_ij = vel[i] - vel[j];
+        // Pair-averaged viscosity inputs (paper eq. 25–26, spec §1.5d): Π_ij = Π_ji.
+        let hb = 0.5 * (h[i] + h[j]);
+        let rb = 0.5 * (rho[i] + rho[j]);
+        let cb = 0.5 * (thermo.sound_speed[i] + thermo.sound_speed[j]);
+        let visc = self.viscosity.pair(&ViscosityPair {
+            r_ij: p.r_ij,
+            v_ij,
+            h_i: hb,
+            h_j: hb,
+            rho_i: rb,
+            rho_j: rb,
+            c_i: cb,
+            c_j: cb,
+            balsara_i: self.balsara[i],
+            balsara_j: self.balsara[j],
+            grad_v_i: &self.grad_v_lag[i],
+            grad_v_j: &self.grad_v_lag[j],
+        });
+        let mut pi = 0.5 * (visc.pi_i + visc.pi_j);
+        if !same && pi > 0.0 && InterfaceCondition::<D>::slips(&cond) {
+            pi *= self.reduction(i, j, &v_ij);
+        }
+        let mut si = self.side(sys, thermo, i, same);
+        let mut sj = self.side(sys, thermo, j, same);
+        if !same && self.config.interface_stress == InterfaceStress::Averaged {
+            let r_hat = p.r_ij / p.r;
+            let pair = self.stress_pair(sys, i, j, &r_hat);
+            let ni = self.normal_or(i, &r_hat);
+            let nj = self.normal_or(j, &r_hat);
+            let star = cond.stress(&pair, &si, &sj, &ni, &nj);
+            si = star;
+            sj = star;
+        }
+        let inv = 1.0 / (rho[i] * rho[j]);
+        let apply = |s: &SideStress<D>, g: &Vector<D>| -> Vector<D> {
+            let mut f = -(g * s.p);
+            if let Some(t) = &s.s {
+                f += t.as_tensor() * g;
+            }
+            f * inv - g * (0.5 * pi)
+        };
+        PairAccel {
+            a_i: apply(&si, &p.grad_i),
+            a_j: apply(&sj, &p.grad_j),
+            q_i: pi * rho[i] * rho[j],
+            same,
+            cond,
+        }
+    }
+
+    #[inline(always)]
+    fn normal_or(&self, k: usize, r_hat: &Vector<D>) -> Vector<D> {
+        match self.normal_lag.get(k) {
+            Some(n) if *n != Vector::<D>::zeros() => *n,
+            _ => *r_hat,
+        }
+    }
+
+    /// The pair description needed by the interface stress (densities only matter there).
+    #[inline(always)]
+    fn stress_pair(
+        &self,
+        sys: &HydroSystem<'_, D>,
+        i: usize,
+        j: usize,
+        r_hat: &Vector<D>,
+    ) -> InterfacePair<D> {
+        let rho = sys.particles.rho();
+        InterfacePair {
+            r_hat: *r_hat,
+            v_i: Vector::<D>::zeros(),
+            v_j: Vector::<D>::zeros(),
+            rho_i: rho[i],
+            rho_j: rho[j],
+            vol_i: 0.0,
+            vol_j: 0.0,
+            modulus_i: 0.0,
+            modulus_j: 0.0,
+            shear_i: 0.0,
+            shear_j: 0.0,
+            grad_i: 0.0,
+            grad_j: 0.0,
+            p_i: 0.0,
+            p_j: 0.0,
+        }
+    }
+
+    /// Interface velocities (v*_i, v*_j) of a pair from the velocity field `vl`.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn interface_velocities(
+        &self,
+        sys: &HydroSystem<'_, D>,
+        thermo: &Thermo,
+        i: usize,
+        p: &Pair<D>,
+        vl: &[Vector<D>],
+        same: bool,
+        cond: ConditionKind,
+    ) -> (Vector<D>, Vector<D>) {
+        let part = sys.particles;
+        let (rho, mass) = (part.rho(), part.mass());
+        let j = p.j;
+        let (vi, vj) = (vl[i], vl[j]);
+        let method = self.config.interface_state;
+        let stab = match self.config.density_diffusion {
+            config::DensityDiffusion::VelocityInterface { coefficient } if coefficient > 0.0 => {
+                Some(coefficient)
+            }
+            _ => None,
+        };
+        let interface = !same && self.multi && method != InterfaceMethod::None;
+        if !interface && stab.is_none() {
+            // Same material: the mean velocity (paper §III-B); f_ij → 1.
+            let m = (vi + vj) * 0.5;
+            return (m, m);
+        }
+        let r_hat = p.r_ij / p.r;
+        let recon = if self.need_grad_p() {
+            self.reconstruct(&thermo.pressure, i, j, &p.r_ij)
+        } else {
+            (thermo.pressure[i], thermo.pressure[j])
+        };
+        let (mut vsi, mut vsj) = if interface {
+            let pair = InterfacePair {
+                r_hat,
+                v_i: vi,
+                v_j: vj,
+                rho_i: rho[i],
+                rho_j: rho[j],
+                vol_i: mass[i] / rho[i],
+                vol_j: mass[j] / rho[j],
+                modulus_i: self.modulus[i],
+                modulus_j: self.modulus[j],
+                shear_i: self.shear[i],
+                shear_j: self.shear[j],
+                grad_i: p.grad_i.norm(),
+                grad_j: p.grad_j.norm(),
+                p_i: recon.0,
+                p_j: recon.1,
+            };
+            let state = method.state(&pair);
+            if self.config.slip_reconstruction {
+                cond.velocities(&pair, &state)
+            } else {
+                NoSlip.velocities(&pair, &state)
+            }
+        } else {
+            let m = (vi + vj) * 0.5;
+            (m, m)
+        };
+        if let Some(c_rho) = stab {
+            // Velocity-interface stabilisation (spec §1.5i): pressure diffusion through the
+            // continuity equation; moves v* away from the higher-pressure side.
+            let (ci, cj) = (thermo.sound_speed[i], thermo.sound_speed[j]);
+            if ci > TINY && cj > TINY {
+                let cb = 0.5 * (ci + cj);
+                let coeff = if same {
+                    c_rho * (1.0 + ((vi - vj).dot(&r_hat) / cb).clamp(-1.0, 0.0))
+                } else if method == InterfaceMethod::Hllc {
+                    0.0
+                } else {
+                    1.0
+                };
+                let jump =
+                    ((recon.1 - recon.0) / (self.modulus[i] + self.modulus[j])).clamp(-0.25, 0.25);
+                let shift = r_hat * (coeff * cb * jump);
+                vsi += shift;
+                vsj += shift;
+            }
+        }
+        (vsi, vsj)
+    }
+
+    /// Energy diffusion per unit partner mass (paper eq. 23), antisymmetric under i ↔ j.
+    #[inline(always)]
+    fn energy_diffusion(
+        &self,
+        sys: &HydroSystem<'_, D>,
+        thermo: &Thermo,
+        i: usize,
+        p: &Pair<D>,
+        vl: &[Vector<D>],
+    ) -> f64 {
+        let cu = self.config.energy_diffusion;
+        if cu <= 0.0 {
+            return 0.0;
+        }
+        let part = sys.particles;
+        let (u, rho, h) = (part.u(), part.rho(), part.h());
+        let j = p.j;
+        let cb = 0.5 * (thermo.sound_speed[i] + thermo.sound_speed[j]);
+        let c = if self.config.diffusion_approach_limit {
+            (cb + (vl[i] - vl[j]).dot(&p.r_ij) / p.r).min(cb).max(0.0)
+        } else {
+            cb
+        };
+        let hb = 0.5 * (h[i] + h[j]);
+        let gbar = (p.grad_i + p.grad_j) * 0.5;
+        let rb = 0.5 * (rho[i] + rho[j]);
+        -cu * (u[j] - u[i]) * c * hb * p.r_ij.dot(&gbar) / (rb * (p.r * p.r + DIFF_EPS2 * hb * hb))
+    }
+
+    /// The velocity field continuity and the consistent work use in the last evaluation.
+    fn loop_velocities<'a>(&'a self, sys: &HydroSystem<'a, D>) -> &'a [Vector<D>] {
+        if self.config.half_step_velocity && self.v_loop.len() == sys.particles.len() {
+            &self.v_loop
+        } else {
+            sys.particles.vel()
+        }
+    }
+}
+
+impl<const D: usize, K: Kernel<D>, Q: ArtificialViscosity<D>> Formulation<D> for Fsisph<D, K, Q>
+where
+    Dim<D>: Dimension<D>,
+{
+    fn name(&self) -> &'static str {
+        "fsisph"
+    }
+
+    fn kernel_extent(&self) -> f64 {
+        self.kernel.extent()
+    }
+
+    /// FSI summation density (spec §1.8) for materials with summation density: neighbours of
+    /// another material count with i's own mass; continuity materials keep their ρ.
+    fn pre_step(&mut self, sys: &HydroSystem<'_, D>, rho: &mut [f64]) -> Result<(), HydroError> {
+        summation_density(sys, &PairGeometry::of(sys, &self.kernel), true, rho);
+        Ok(())
+    }
+
+    fn update_aux(
+        &mut self,
+        sys: &HydroSystem<'_, D>,
+        thermo: &mut Thermo,
+    ) -> Result<(), HydroError> {
+        self.resolve(sys)?;
+        let n = sys.particles.len();
+        let n_real = sys.n_real;
+        thermo.resize(n);
+        evaluate_eos(
+            sys.particles,
+            sys.materials,
+            n,
+            &mut thermo.pressure,
+            &mut thermo.sound_speed,
+        )?;
+        let part = sys.particles;
+        let (rho, u, mat, h) = (part.rho(), part.u(), part.material(), part.h());
+        let mats: Vec<&crate::material::Material> =
+            sys.materials.iter().map(|(_, _, m)| m).collect();
+        self.strength = part.has_strength() && self.solid.iter().any(|&s| s);
+        let plastic = part.plastic_strain();
+        // Moduli (spec §1.5, §6): K* = max(K, tiny) + 4μ/3, μ from the strength model; the
+        // signal speed of a solid is the longitudinal one, √(K*/ρ).
+        let moduli: Vec<(f64, f64)> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let m = mats[mat[i].index()];
+                let k = m.eos.bulk_modulus(rho[i], u[i]).max(TINY);
+                let mu = match (&m.strength, self.strength && m.is_solid()) {
+                    (Some(s), true) => {
+                        let mut st = StrengthState::new(rho[i], u[i], thermo.pressure[i]);
+                        if let Some(e) = plastic {
+                            st.plastic_strain = e[i];
+                        }
+                        s.shear_modulus(&st).max(0.0)
+                    }
+                    _ => 0.0,
+                };
+                (k + 4.0 / 3.0 * mu, mu)
+            })
+            .collect();
+        self.modulus.resize(n, 0.0);
+        self.shear.resize(n, 0.0);
+        for (i, (k, mu)) in moduli.into_iter().enumerate() {
+            self.modulus[i] = k;
+            self.shear[i] = mu;
+            if mu > 0.0 {
+                thermo.sound_speed[i] = (k / rho[i]).sqrt();
+            }
+        }
+        let first = mat[..n_real].first().copied();
+        self.multi = mat[..n_real].iter().any(|&m| Some(m) != first);
+        // Lagged fields of the last evaluation (spec §1.2: interface fields lag by one
+        // evaluation; §2.2 for the viscosity's gradient).
+        lag_promote(sys, &mut self.grad_v_lag, &mut self.grad_v_next);
+        for (lag, next) in [
+            (&mut self.normal_lag, &mut self.normal_next),
+            (&mut self.grad_p_lag, &mut self.grad_p_next),
+        ] {
+            if next.len() == n_real {
+                std::mem::swap(lag, next);
+                next.clear();
+            }
+            lag.resize(n, Vector::<D>::zeros());
+            sys.ghosts.copy_vector(n_real, lag);
+        }
+        if self.smooth_next.len() == n_real {
+            std::mem::swap(&mut self.smooth_lag, &mut self.smooth_next);
+            self.smooth_next.clear();
+        }
+        self.smooth_lag.resize(n, 0.0);
+        sys.ghosts.copy_scalar(n_real, &mut self.smooth_lag);
+        self.balsara.resize(n, 1.0);
+        if self.viscosity.uses_balsara() {
+            let eps2 = self.viscosity.epsilon2();
+            let gv = &self.grad_v_lag;
+            let c = &thermo.sound_speed;
+            par_fill(&mut self.balsara, |i| balsara(&gv[i], c[i], h[i], eps2));
+        } else {
+            self.balsara.iter_mut().for_each(|b| *b = 1.0);
+        }
+        Ok(())
+    }
+
+    fn evaluate(
+        &mut self,
+        sys: &HydroSystem<'_, D>,
+        thermo: &Thermo,
+        out: &mut Derivatives<D>,
+    ) -> Result<(), HydroError> {
+        let n_real = sys.n_real;
+        let n = sys.particles.len();
+        if out.len() != n_real {
+            *out = Derivatives::zeros(n_real);
+        }
+        let geo = PairGeometry::of(sys, &self.kernel);
+        let part = sys.particles;
+        let (mass, rho, vel, h, mat) = (
+            part.mass(),
+            part.rho(),
+            part.vel(),
+            part.h(),
+            part.material(),
+        );
+        // Paper eq. 10: v^½ = v + v̇ Δt/2 from a first acceleration pass.
+        if self.config.half_step_velocity {
+            let this = &*self;
+            let mut acc: Vec<Vector<D>> = (0..n_real)
+                .into_par_iter()
+                .map(|i| {
+                    let mut dv = Vector::<D>::zeros();
+                    geo.for_each_pair(i, |p| {
+                        let pa = this.accel(sys, thermo, i, p);
+                        dv += (pa.a_i + pa.a_j) * mass[p.j];
+                    });
+                    dv
+                })
+                .collect();
+            acc.resize(n, Vector::<D>::zeros());
+            sys.ghosts.copy_vector(n_real, &mut acc);
+            let half = 0.5 * f64::from_bits(self.dt_hint.load(Ordering::Relaxed));
+            self.v_loop = (0..n).map(|i| vel[i] + acc[i] * half).collect();
+        } else {
+            self.v_loop.clear();
+        }
+        let this = &*self;
+        let vl = this.loop_velocities(sys);
+        let cd = match this.config.density_diffusion {
+            config::DensityDiffusion::Conservative { coefficient } => coefficient,
+            _ => 0.0,
+        };
+        let multi = this.multi;
+        let strength = this.strength;
+        let smooth = multi && this.config.viscosity_reduction == ViscosityReduction::Ramped;
+        let need_gp = this.need_grad_p();
+        let accs: Vec<Acc<D>> = (0..n_real)
+            .into_par_iter()
+            .map(|i| {
+                let mut acc = Acc::<D>::default();
+                geo.for_each_pair(i, |p| {
+                    let j = p.j;
+                    let pa = this.accel(sys, thermo, i, p);
+                    acc.dv += (pa.a_i + pa.a_j) * mass[j];
+                    let (vsi, _) =
+                        this.interface_velocities(sys, thermo, i, p, vl, pa.same, pa.cond);
+                    let dvi = vl[i] - vsi;
+                    // Consistent work (eq. 12, sign corrected) plus energy diffusion (eq. 23).
+                    let e_i = -2.0 * pa.a_i.dot(&dvi);
+                    let d = if pa.same {
+                        this.energy_diffusion(sys, thermo, i, p, vl)
+                    } else {
+                        0.0
+                    };
+                    acc.du += mass[j] * (e_i + d);
+                    let vol_j = mass[j] / rho[j];
+                    acc.div += vol_j * dvi.dot(&p.grad_i);
+                    if pa.same && cd > 0.0 {
+                        // Paper eq. 22.
+                        let hb = 0.5 * (h[i] + h[j]);
+                        let cb = 0.5 * (thermo.sound_speed[i] + thermo.sound_speed[j]);
+                        let gbar = (p.grad_i + p.grad_j) * 0.5;
+                        acc.drho_diff -=
+                            cd * mass[j] * (rho[j] - rho[i]) * cb * hb * p.r_ij.dot(&gbar)
+                                / (rho[j] * (p.r * p.r + DIFF_EPS2 * hb * hb));
+                    }
+                    let v_ij = vel[i] - vel[j];
+                    acc.kin
+                        .add_weighted(sys, i, p, vol_j, &(dvi * 2.0), pa.q_i, v_ij.norm());
+                    if strength && pa.same {
+                        acc.a_loc -= (v_ij * p.grad_i.transpose()) * vol_j;
+                        acc.m_loc -= (p.r_ij * p.grad_i.transpose()) * vol_j;
+                    }
+                    if need_gp {
+                        acc.gp -= p.grad_i * (vol_j * (thermo.pressure[i] - thermo.pressure[j]));
+                    }
+                    if multi {
+                        if !pa.same {
+                            // Eq. 24 with the corrected sign: ∇W_i points towards j, so the
+                            // sum over the other material points out of i's material.
+                            acc.normal += p.grad_i * vol_j;
+                            acc.n_iface += 1;
+                        }
+                        if smooth {
+                            let (ni, nj) = (this.normal_lag[i], this.normal_lag[j]);
+                            if ni != Vector::<D>::zeros() && nj != Vector::<D>::zeros() {
+                                let s = if pa.same { 1.0 } else { -1.0 };
+                                let w = vol_j * 0.5 * (p.w_i + p.w_j);
+                                acc.sm_num += w * (s * ni.dot(&nj)).max(0.0);
+                                acc.sm_den += w;
+                            }
+                        }
+                    }
+                });
+                acc
+            })
+            .collect();
+        let kins: Vec<KinAcc<D>> = accs.iter().map(|a| a.kin).collect();
+        finish_kinematics(sys, &self.ideal_h, &kins, |_| 1.0, out);
+        for (i, a) in accs.iter().enumerate() {
+            out.dvdt[i] = a.dv;
+            out.dudt[i] = a.du;
+            // Eq. 11 with the corrected sign (spec §1.12 item 1), plus eq. 22.
+            out.drhodt[i] = 2.0 * rho[i] * a.div + a.drho_diff;
+        }
+        self.interface_pairs
+            .store(accs.iter().map(|a| a.n_iface).sum(), Ordering::Relaxed);
+        if strength {
+            let stress = part.stress().unwrap_or(&[]);
+            let mut dsdt = vec![SymTensor::<D>::zeros(); n_real];
+            dsdt.par_iter_mut().enumerate().for_each(|(i, ds)| {
+                if !self.solid[mat[i].index()] {
+                    return;
+                }
+                let a = &accs[i];
+                // Same-material velocity gradient, locally corrected (spec §1.6), then the
+                // Jaumann rate (paper eq. 7 with its corrections, spec §6).
+                let det = Dim::<D>::determinant(&a.m_loc);
+                let l = if a.kin.n_nb > (1 << D) && det.abs() > 1e-2 {
+                    Dim::<D>::inverse(&a.m_loc).map_or(a.a_loc, |mi| a.a_loc * mi)
+                } else {
+                    a.a_loc
+                };
+                *ds = jaumann_rate(&l, &stress[i], self.shear[i]);
+            });
+            out.dsdt = Some(dsdt);
+        } else {
+            out.dsdt = None;
+        }
+        if multi {
+            self.normal_next = accs
+                .iter()
+                .map(|a| {
+                    let nn = a.normal.norm();
+                    if nn > 0.0 { a.normal / nn } else { a.normal }
+                })
+                .collect();
+            self.smooth_next = accs
+                .iter()
+                .map(|a| {
+                    if a.sm_den > 0.0 {
+                        a.sm_num / a.sm_den
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+        } else {
+            self.normal_next.clear();
+            self.smooth_next.clear();
+            self.normal_lag
+                .iter_mut()
+                .for_each(|x| *x = Vector::<D>::zeros());
+        }
+        if need_gp {
+            // ∇P = M̃⁻ᵀ ∇P̃ (spec §1.4), exact for a linear pressure field.
+            self.grad_p_next = accs
+                .iter()
+                .map(|a| {
+                    if a.kin.n_nb > (1 << D) && Dim::<D>::determinant(&a.kin.m).abs() > 1e-2 {
+                        Dim::<D>::inverse(&a.kin.m).map_or(a.gp, |mi| mi.transpose() * a.gp)
+                    } else {
+                        a.gp
+                    }
+                })
+                .collect();
+        } else {
+            self.grad_p_next.clear();
+        }
+        self.grad_v_next.clone_from(&out.grad_v);
+        kinematics::check_derivatives(sys, out)
+    }
+
+    fn compatible_dudt(
+        &self,
+        sys: &HydroSystem<'_, D>,
+        thermo: &Thermo,
+        v_half: &[Vector<D>],
+        _dudt0: &[f64],
+        out: &mut [f64],
+    ) {
+        let geo = PairGeometry::of(sys, &self.kernel);
+        let mass = sys.particles.mass();
+        let vl = self.loop_velocities(sys);
+        let paper = self.config.energy_partition == EnergyPartition::PaperFij;
+        out[..sys.n_real]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, o)| {
+                let mut du = 0.0;
+                geo.for_each_pair(i, |p| {
+                    let j = p.j;
+                    let pa = self.accel(sys, thermo, i, p);
+                    // Pair work per unit mass product with the time-centred velocities:
+                    // m_i u̇_i + m_j u̇_j = m_i m_j v_ij^½·A_ij, A_ij = −(a_i + a_j).
+                    let a = -(pa.a_i + pa.a_j);
+                    let work = (v_half[i] - v_half[j]).dot(&a);
+                    let (vsi, vsj) =
+                        self.interface_velocities(sys, thermo, i, p, vl, pa.same, pa.cond);
+                    let e_i = -2.0 * pa.a_i.dot(&(vl[i] - vsi));
+                    let e_j = -2.0 * pa.a_j.dot(&(vsj - vl[j]));
+                    let d = if pa.same {
+                        self.energy_diffusion(sys, thermo, i, p, vl)
+                    } else {
+                        0.0
+                    };
+                    let sum = e_i + e_j;
+                    let share = if paper && sum != 0.0 && sum.abs() > 1e-6 * (e_i.abs() + e_j.abs())
+                    {
+                        // Eq. 13: f_ij = v_ij·A/(e_i + e_j), the same number seen from j.
+                        (work / sum) * e_i
+                    } else {
+                        // Spec §1.7: keep the consistent work, split the defect by |e|. The
+                        // weight is computed in index order so that w_i + w_j = 1 exactly.
+                        let delta = work - sum;
+                        let (ea, eb) = if i < j { (e_i, e_j) } else { (e_j, e_i) };
+                        let wa = (ea.abs() + TINY) / (ea.abs() + eb.abs() + 2.0 * TINY);
+                        let w_i = if i < j { wa } else { 1.0 - wa };
+                        e_i + w_i * delta
+                    };
+                    du += mass[j] * (share + d);
+                });
+                *o = du;
+            });
+    }
+
+    fn save_state(&self) -> Vec<f64> {
+        // [tensor fields (grad_v lag/next)] then vectors/scalars with length prefixes.
+        let mut out = kinematics::save_tensors(&[&self.grad_v_lag, &self.grad_v_next]);
+        let mut push_vecs = |v: &Vec<Vector<D>>| {
+            out.push(v.len() as f64);
+            for x in v {
+                out.extend_from_slice(x.as_slice());
+            }
+        };
+        push_vecs(&self.normal_lag);
+        push_vecs(&self.normal_next);
+        push_vecs(&self.grad_p_lag);
+        push_vecs(&self.grad_p_next);
+        for s in [&self.smooth_lag, &self.smooth_next] {
+            out.push(s.len() as f64);
+            out.extend_from_slice(s);
+        }
+        out
+    }
+
+    fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError> {
+        if data.is_empty() {
+            for v in [&mut self.grad_v_lag, &mut self.grad_v_next] {
+                v.clear();
+            }
+            for v in [
+                &mut self.normal_lag,
+                &mut self.normal_next,
+                &mut self.grad_p_lag,
+                &mut self.grad_p_next,
+            ] {
+                v.clear();
+            }
+            self.smooth_lag.clear();
+            self.smooth_next.clear();
+            return Ok(());
+        }
+        let bad = || HydroError::OutOfRange {
+            key: "formulation state",
+            value: data.len() as f64,
+            allowed: "the layout written by save_state",
+        };
+        if data.len() < 3 {
+            return Err(bad());
+        }
+        let t_len = 3 + (data[1] as usize + data[2] as usize) * D * D;
+        if data.len() < t_len {
+            return Err(bad());
+        }
+        let mut t = kinematics::restore_tensors::<D>(&data[..t_len], 2)?;
+        let mut rest = &data[t_len..];
+        let take_vecs = |rest: &mut &[f64]| -> Result<Vec<Vector<D>>, HydroError> {
+            let k = *rest.first().ok_or_else(bad)? as usize;
+            if rest.len() < 1 + k * D {
+                return Err(bad());
+            }
+            let v = rest[1..1 + k * D]
+                .chunks_exact(D)
+                .map(Vector::<D>::from_column_slice)
+                .collect();
+            *rest = &rest[1 + k * D..];
+            Ok(v)
+        };
+        let normal_lag = take_vecs(&mut rest)?;
+        let normal_next = take_vecs(&mut rest)?;
+        let grad_p_lag = take_vecs(&mut rest)?;
+        let grad_p_next = take_vecs(&mut rest)?;
+        let take_s = |rest: &mut &[f64]| -> Result<Vec<f64>, HydroError> {
+            let k = *rest.first().ok_or_else(bad)? as usize;
+            if rest.len() < 1 + k {
+                return Err(bad());
+            }
+            let v = rest[1..1 + k].to_vec();
+            *rest = &rest[1 + k..];
+            Ok(v)
+        };
+        let smooth_lag = take_s(&mut rest)?;
+        let smooth_next = take_s(&mut rest)?;
+        if !rest.is_empty() {
+            return Err(bad());
+        }
+        self.grad_v_next = t.pop().unwrap_or_default();
+        self.grad_v_lag = t.pop().unwrap_or_default();
+        self.normal_lag = normal_lag;
+        self.normal_next = normal_next;
+        self.grad_p_lag = grad_p_lag;
+        self.grad_p_next = grad_p_next;
+        self.smooth_lag = smooth_lag;
+        self.smooth_next = smooth_next;
+        Ok(())
+    }
+
+    fn dt_vote(
+        &self,
+        sys: &HydroSystem<'_, D>,
+        thermo: &Thermo,
+        derivs: &Derivatives<D>,
+        cfl: f64,
+    ) -> DtVote {
+        let part = sys.particles;
+        let n_per_h = self.config.smoothing.n_per_h;
+        let mut v = (0..sys.n_real)
+            .into_par_iter()
+            .map(|i| particle_dt_vote(i, part.h()[i] / n_per_h, thermo, part.rho()[i], derivs))
+            .reduce(DtVote::unconstrained, DtVote::min);
+        v.dt *= cfl;
+        if v.dt.is_finite() {
+            self.set_step_hint(v.dt);
+        }
+        v
+    }
+}

@@ -1,0 +1,365 @@
+//! Pressure–energy SPH (PSPH, Hopkins 2013; spec §3.2).
+//!
+//! The pressure is not evaluated from the equation of state but smoothed directly:
+//! P̄_i = Σ_j (γ_j − 1) m_j u_j W(r_ij, h_i) + (γ_i − 1) m_i u_i W(0, h_i). The momentum
+//! equation uses P̄ with the h-correction factors f_ij = 1 − F_i/(m_j u_j) of spec §3.2, the
+//! energy equation is the matching consistent form, and the compatible update (Owen 2014) is
+//! the same as classic SPH. Only gamma-law materials are accepted: P̄ is a sum of (γ − 1) m u,
+//! which is the pressure only for P = (γ − 1) ρ u ([`HydroError::UnsupportedMaterial`]
+//! otherwise).
+//!
+//! Continuity, the velocity gradient, the ideal-h update and the time-step vote are shared
+//! with classic SPH ([`crate::fsisph::kinematics`]).
+
+use crate::engine::{Pair, PairGeometry, pow_d};
+use crate::error::HydroError;
+use crate::formulation::{Derivatives, DtVote, Formulation, HydroSystem, Thermo, owen_weight};
+use crate::fsisph::kinematics::{
+    KinAcc, finish_kinematics, lag_promote, restore_tensors, save_tensors, summation_density,
+};
+use crate::smoothing::{IdealH, SmoothingConfig};
+use crate::sph::particle_dt_vote;
+use crate::viscosity::{ArtificialViscosity, ViscosityPair, balsara};
+use rayon::prelude::*;
+use sph_core::{Dim, Dimension, Tensor, Vector};
+use sph_kernels::Kernel;
+
+/// Options of PSPH.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PsphConfig {
+    /// Smoothing-length update settings (n_perh also sets the time-step length scale).
+    pub smoothing: SmoothingConfig,
+}
+
+impl Default for PsphConfig {
+    fn default() -> Self {
+        Self {
+            smoothing: SmoothingConfig::default(),
+        }
+    }
+}
+
+/// PSPH over kernel `K` and viscosity `Q`.
+#[derive(Debug, Clone)]
+pub struct Psph<const D: usize, K, Q> {
+    kernel: K,
+    viscosity: Q,
+    config: PsphConfig,
+    ideal_h: IdealH,
+    /// γ − 1 per material index.
+    gm1: Vec<f64>,
+    /// Smoothed pressure P̄ (real and ghost particles).
+    p_bar: Vec<f64>,
+    /// Correction F_i of spec §3.2 (f_ij = 1 − F_i/(m_j u_j)).
+    corr: Vec<f64>,
+    grad_v_lag: Vec<Tensor<D>>,
+    grad_v_next: Vec<Tensor<D>>,
+    balsara: Vec<f64>,
+}
+
+struct Terms<const D: usize> {
+    delta: Vector<D>,
+    /// i's energy coefficient: (γ_i−1)(γ_j−1)u_i u_j f_ij/P̄_i + ½Π_i.
+    coef_i: f64,
+    v_ij: Vector<D>,
+    q_i: f64,
+}
+
+impl<const D: usize, K: Kernel<D>, Q: ArtificialViscosity<D>> Psph<D, K, Q>
+where
+    Dim<D>: Dimension<D>,
+{
+    /// A PSPH formulation.
+    pub fn new(kernel: K, viscosity: Q, config: PsphConfig) -> Self {
+        let ideal_h = IdealH::new::<K, D>(&kernel, config.smoothing);
+        Self {
+            kernel,
+            viscosity,
+            config,
+            ideal_h,
+            gm1: Vec::new(),
+            p_bar: Vec::new(),
+            corr: Vec::new(),
+            grad_v_lag: Vec::new(),
+            grad_v_next: Vec::new(),
+            balsara: Vec::new(),
+        }
+    }
+
+    /// The options.
+    pub fn config(&self) -> &PsphConfig {
+        &self.config
+    }
+
+    /// The smoothed pressure P̄ of the last `update_aux`.
+    pub fn smoothed_pressure(&self) -> &[f64] {
+        &self.p_bar
+    }
+
+    /// γ − 1 of every material; an error names the first material that is not a gamma-law gas.
+    fn gammas(sys: &HydroSystem<'_, D>) -> Result<Vec<f64>, HydroError> {
+        sys.materials
+            .iter()
+            .map(|(_, name, m)| match m.eos.ideal_gamma() {
+                Some(g) => Ok(g - 1.0),
+                None => Err(HydroError::UnsupportedMaterial {
+                    formulation: "psph",
+                    material: name.to_string(),
+                    reason: format!(
+                        "PSPH sums (γ − 1) m u and needs a gamma-law EOS; `{}` is not one \
+                         (use sph or fsisph for it)",
+                        m.eos.name()
+                    ),
+                }),
+            })
+            .collect()
+    }
+
+    /// Δ_ij = (γ_i−1)(γ_j−1)u_i u_j [f_ij ∇W_i/P̄_i + f_ji ∇W_j/P̄_j] + ½Π_i∇W_i + ½Π_j∇W_j
+    /// (spec §3.2), written so that Δ seen from j is exactly −Δ seen from i.
+    #[inline(always)]
+    fn terms(&self, sys: &HydroSystem<'_, D>, thermo: &Thermo, i: usize, p: &Pair<D>) -> Terms<D> {
+        let part = sys.particles;
+        let (rho, vel, h, mass, u, mat) = (
+            part.rho(),
+            part.vel(),
+            part.h(),
+            part.mass(),
+            part.u(),
+            part.material(),
+        );
+        let j = p.j;
+        let v_ij = vel[i] - vel[j];
+        let visc = self.viscosity.pair(&ViscosityPair {
+            r_ij: p.r_ij,
+            v_ij,
+            h_i: h[i],
+            h_j: h[j],
+            rho_i: rho[i],
+            rho_j: rho[j],
+            c_i: thermo.sound_speed[i],
+            c_j: thermo.sound_speed[j],
+            balsara_i: self.balsara[i],
+            balsara_j: self.balsara[j],
+            grad_v_i: &self.grad_v_lag[i],
+            grad_v_j: &self.grad_v_lag[j],
+        });
+        let g = self.gm1[mat[i].index()] * self.gm1[mat[j].index()] * (u[i] * u[j]);
+        // f_ij = 1 − F_i/(m_j u_j); u_j = 0 (cold gas) contributes no pressure, so f is 1.
+        let f_ij = if u[j] > 0.0 {
+            1.0 - self.corr[i] / (mass[j] * u[j])
+        } else {
+            1.0
+        };
+        let f_ji = if u[i] > 0.0 {
+            1.0 - self.corr[j] / (mass[i] * u[i])
+        } else {
+            1.0
+        };
+        let pi_ = if self.p_bar[i] > 0.0 {
+            g * f_ij / self.p_bar[i]
+        } else {
+            0.0
+        };
+        let pj_ = if self.p_bar[j] > 0.0 {
+            g * f_ji / self.p_bar[j]
+        } else {
+            0.0
+        };
+        let coef_i = pi_ + 0.5 * visc.pi_i;
+        let coef_j = pj_ + 0.5 * visc.pi_j;
+        Terms {
+            delta: p.grad_i * coef_i + p.grad_j * coef_j,
+            coef_i,
+            v_ij,
+            q_i: visc.pi_i * rho[i] * rho[i],
+        }
+    }
+}
+
+impl<const D: usize, K: Kernel<D>, Q: ArtificialViscosity<D>> Formulation<D> for Psph<D, K, Q>
+where
+    Dim<D>: Dimension<D>,
+{
+    fn name(&self) -> &'static str {
+        "psph"
+    }
+
+    fn kernel_extent(&self) -> f64 {
+        self.kernel.extent()
+    }
+
+    /// Summation density (gather, as classic SPH) for summation materials; PSPH's forces do
+    /// not use ρ, but continuity, the viscosity and the ideal h do.
+    fn pre_step(&mut self, sys: &HydroSystem<'_, D>, rho: &mut [f64]) -> Result<(), HydroError> {
+        Self::gammas(sys)?;
+        summation_density(sys, &PairGeometry::of(sys, &self.kernel), false, rho);
+        Ok(())
+    }
+
+    fn update_aux(
+        &mut self,
+        sys: &HydroSystem<'_, D>,
+        thermo: &mut Thermo,
+    ) -> Result<(), HydroError> {
+        self.gm1 = Self::gammas(sys)?;
+        let n = sys.particles.len();
+        let n_real = sys.n_real;
+        thermo.resize(n);
+        let part = sys.particles;
+        let (mass, u, h, mat) = (part.mass(), part.u(), part.h(), part.material());
+        let geo = PairGeometry::of(sys, &self.kernel);
+        let gm1 = &self.gm1;
+        let nu = D as f64;
+        let w0 = self.kernel.w(0.0);
+        // P̄, ∂P̄/∂h, n̄, ∂n̄/∂h in one gather loop (spec §3.2), ∂W/∂h = −(ν W + q w'/h^ν)/h.
+        let sums: Vec<(f64, f64)> = (0..n_real)
+            .into_par_iter()
+            .map(|i| {
+                let hd = pow_d::<D>(h[i]);
+                let self_w = w0 / hd;
+                let x_i = gm1[mat[i].index()] * mass[i] * u[i];
+                let mut pb = x_i * self_w;
+                let mut dpb = -nu * self_w / h[i] * x_i;
+                let mut nb = self_w;
+                let mut dnb = -nu * self_w / h[i];
+                geo.for_each_pair(i, |p| {
+                    let dwdh = -(nu * p.w_i + p.q_i * p.dwdq_i / hd) / h[i];
+                    let x_j = gm1[mat[p.j].index()] * mass[p.j] * u[p.j];
+                    pb += x_j * p.w_i;
+                    dpb += x_j * dwdh;
+                    nb += p.w_i;
+                    dnb += dwdh;
+                });
+                let f = 1.0 + h[i] / (nu * nb) * dnb;
+                let g = gm1[mat[i].index()];
+                let corr = if f.abs() > 1e-12 && g > 0.0 {
+                    h[i] / (nu * g * nb * f) * dpb
+                } else {
+                    0.0
+                };
+                (pb, corr)
+            })
+            .collect();
+        self.p_bar.resize(n, 0.0);
+        self.corr.resize(n, 0.0);
+        for (i, (pb, c)) in sums.into_iter().enumerate() {
+            self.p_bar[i] = pb;
+            self.corr[i] = c;
+        }
+        sys.ghosts.copy_scalar(n_real, &mut self.p_bar);
+        sys.ghosts.copy_scalar(n_real, &mut self.corr);
+        // P ← P̄, c ← √(γ(γ−1)u) (spec §3.2).
+        for i in 0..n {
+            let g = gm1[mat[i].index()];
+            thermo.pressure[i] = self.p_bar[i];
+            thermo.sound_speed[i] = ((g + 1.0) * g * u[i].max(0.0)).sqrt();
+        }
+        crate::material::check_finite(part, sys.materials, "pressure", &thermo.pressure[..n_real])?;
+        lag_promote(sys, &mut self.grad_v_lag, &mut self.grad_v_next);
+        self.balsara.resize(n, 1.0);
+        if self.viscosity.uses_balsara() {
+            let eps2 = self.viscosity.epsilon2();
+            let gv = &self.grad_v_lag;
+            let c = &thermo.sound_speed;
+            crate::engine::par_fill(&mut self.balsara, |i| balsara(&gv[i], c[i], h[i], eps2));
+        } else {
+            self.balsara.iter_mut().for_each(|b| *b = 1.0);
+        }
+        Ok(())
+    }
+
+    fn evaluate(
+        &mut self,
+        sys: &HydroSystem<'_, D>,
+        thermo: &Thermo,
+        out: &mut Derivatives<D>,
+    ) -> Result<(), HydroError> {
+        let n_real = sys.n_real;
+        if out.len() != n_real {
+            *out = Derivatives::zeros(n_real);
+        }
+        let geo = PairGeometry::of(sys, &self.kernel);
+        let mass = sys.particles.mass();
+        let this = &*self;
+        let accs: Vec<(Vector<D>, f64, KinAcc<D>)> = (0..n_real)
+            .into_par_iter()
+            .map(|i| {
+                let mut dv = Vector::<D>::zeros();
+                let mut du = 0.0;
+                let mut kin = KinAcc::<D>::default();
+                geo.for_each_pair(i, |p| {
+                    let t = this.terms(sys, thermo, i, p);
+                    dv -= t.delta * mass[p.j];
+                    du += mass[p.j] * t.coef_i * t.v_ij.dot(&p.grad_i);
+                    kin.add(sys, i, p, &t.v_ij, t.q_i);
+                });
+                (dv, du, kin)
+            })
+            .collect();
+        for (i, (dv, du, _)) in accs.iter().enumerate() {
+            out.dvdt[i] = *dv;
+            out.dudt[i] = *du;
+        }
+        let kins: Vec<KinAcc<D>> = accs.into_iter().map(|a| a.2).collect();
+        let rho = sys.particles.rho();
+        finish_kinematics(sys, &self.ideal_h, &kins, |i| 1.0 / rho[i], out);
+        self.grad_v_next.clone_from(&out.grad_v);
+        crate::fsisph::kinematics::check_derivatives(sys, out)
+    }
+
+    fn compatible_dudt(
+        &self,
+        sys: &HydroSystem<'_, D>,
+        thermo: &Thermo,
+        v_half: &[Vector<D>],
+        dudt0: &[f64],
+        out: &mut [f64],
+    ) {
+        let geo = PairGeometry::of(sys, &self.kernel);
+        let mass = sys.particles.mass();
+        out[..sys.n_real]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, o)| {
+                let mut du = 0.0;
+                geo.for_each_pair(i, |p| {
+                    let t = self.terms(sys, thermo, i, p);
+                    // Same split as classic SPH: the pair's work (v_j^½ − v_i^½)·A_ij with
+                    // A_ij = −m_j Δ_ij, shared by Owen weights (spec §3.1).
+                    let du_ij = (v_half[p.j] - v_half[i]).dot(&(t.delta * (-mass[p.j])));
+                    du += owen_weight(dudt0[i], dudt0[p.j], du_ij) * du_ij;
+                });
+                *o = du;
+            });
+    }
+
+    fn save_state(&self) -> Vec<f64> {
+        save_tensors(&[&self.grad_v_lag, &self.grad_v_next])
+    }
+
+    fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError> {
+        let mut v = restore_tensors::<D>(data, 2)?;
+        self.grad_v_next = v.pop().unwrap_or_default();
+        self.grad_v_lag = v.pop().unwrap_or_default();
+        Ok(())
+    }
+
+    fn dt_vote(
+        &self,
+        sys: &HydroSystem<'_, D>,
+        thermo: &Thermo,
+        derivs: &Derivatives<D>,
+        cfl: f64,
+    ) -> DtVote {
+        let part = sys.particles;
+        let n_per_h = self.config.smoothing.n_per_h;
+        let mut v = (0..sys.n_real)
+            .into_par_iter()
+            .map(|i| particle_dt_vote(i, part.h()[i] / n_per_h, thermo, part.rho()[i], derivs))
+            .reduce(DtVote::unconstrained, DtVote::min);
+        v.dt *= cfl;
+        v
+    }
+}

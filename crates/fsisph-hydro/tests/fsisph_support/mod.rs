@@ -1,0 +1,317 @@
+//! Shared set-ups of the PSPH / FSISPH validation tests (not a test file itself).
+#![allow(dead_code)]
+
+use fsisph_hydro::{
+    AnyViscosity, ClassicSph, Formulation, Fsisph, FsisphConfig, LimitedMonaghanGingold,
+    MonaghanGingold, Psph, PsphConfig, SphConfig,
+};
+use sph_analysis::norms::{integral_norms, mean_norms};
+use sph_analysis::riemann::{GasState, solve};
+use sph_core::{Dim, Dimension, MaterialId, ParticleInit, Particles, Vector};
+use sph_eos::GammaLawGas;
+use sph_integrators::{IntegratorConfig, ReflectingWall, Simulation, WallSide};
+use sph_kernels::WendlandC4;
+use sph_neighbors::{CellList, Domain};
+use std::sync::Arc;
+
+pub use fsisph_hydro::{Material, Materials};
+
+/// The three formulations the validation compares.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Form {
+    Sph,
+    Psph,
+    FsisphPaper,
+    FsisphHllc,
+}
+
+impl Form {
+    pub fn label(self) -> &'static str {
+        match self {
+            Form::Sph => "sph",
+            Form::Psph => "psph",
+            Form::FsisphPaper => "fsisph-paper",
+            Form::FsisphHllc => "fsisph-hllc",
+        }
+    }
+}
+
+/// The limited Monaghan–Gingold viscosity of tests/sod.rs (C_l = 1, C_q = 2, no Balsara).
+pub fn viscosity(n_per_h: f64) -> AnyViscosity {
+    AnyViscosity::Limited(LimitedMonaghanGingold::new(
+        MonaghanGingold {
+            c_l: 1.0,
+            c_q: 2.0,
+            balsara: false,
+            epsilon2: 1e-2,
+        },
+        n_per_h,
+    ))
+}
+
+/// One of the formulations, run-time selected (a test-side enum so every scene is written once).
+pub enum AnyForm<const D: usize> {
+    Sph(ClassicSph<D, WendlandC4, AnyViscosity>),
+    Psph(Psph<D, WendlandC4, AnyViscosity>),
+    Fsisph(Fsisph<D, WendlandC4, AnyViscosity>),
+}
+
+impl<const D: usize> AnyForm<D>
+where
+    Dim<D>: Dimension<D>,
+    WendlandC4: sph_kernels::Kernel<D>,
+{
+    pub fn new(form: Form, n_per_h: f64, q: AnyViscosity) -> Self {
+        match form {
+            Form::Sph => {
+                let mut c = SphConfig::default();
+                c.smoothing.n_per_h = n_per_h;
+                AnyForm::Sph(ClassicSph::new(WendlandC4, q, c))
+            }
+            Form::Psph => {
+                let mut c = PsphConfig::default();
+                c.smoothing.n_per_h = n_per_h;
+                AnyForm::Psph(Psph::new(WendlandC4, q, c))
+            }
+            Form::FsisphPaper | Form::FsisphHllc => {
+                let mut c = if form == Form::FsisphPaper {
+                    FsisphConfig::paper()
+                } else {
+                    FsisphConfig::hllc()
+                };
+                c.smoothing.n_per_h = n_per_h;
+                AnyForm::Fsisph(Fsisph::new(WendlandC4, q, c).unwrap())
+            }
+        }
+    }
+
+    pub fn with_config(config: FsisphConfig, q: AnyViscosity) -> Self {
+        AnyForm::Fsisph(Fsisph::new(WendlandC4, q, config).unwrap())
+    }
+}
+
+macro_rules! delegate {
+    ($self:ident, $f:ident => $e:expr) => {
+        match $self {
+            AnyForm::Sph($f) => $e,
+            AnyForm::Psph($f) => $e,
+            AnyForm::Fsisph($f) => $e,
+        }
+    };
+}
+
+impl<const D: usize> Formulation<D> for AnyForm<D>
+where
+    Dim<D>: Dimension<D>,
+    WendlandC4: sph_kernels::Kernel<D>,
+{
+    fn name(&self) -> &'static str {
+        delegate!(self, f => f.name())
+    }
+    fn kernel_extent(&self) -> f64 {
+        delegate!(self, f => f.kernel_extent())
+    }
+    fn pre_step(
+        &mut self,
+        sys: &fsisph_hydro::HydroSystem<'_, D>,
+        rho: &mut [f64],
+    ) -> Result<(), fsisph_hydro::HydroError> {
+        delegate!(self, f => f.pre_step(sys, rho))
+    }
+    fn update_aux(
+        &mut self,
+        sys: &fsisph_hydro::HydroSystem<'_, D>,
+        thermo: &mut fsisph_hydro::Thermo,
+    ) -> Result<(), fsisph_hydro::HydroError> {
+        delegate!(self, f => f.update_aux(sys, thermo))
+    }
+    fn evaluate(
+        &mut self,
+        sys: &fsisph_hydro::HydroSystem<'_, D>,
+        thermo: &fsisph_hydro::Thermo,
+        out: &mut fsisph_hydro::Derivatives<D>,
+    ) -> Result<(), fsisph_hydro::HydroError> {
+        delegate!(self, f => f.evaluate(sys, thermo, out))
+    }
+    fn compatible_dudt(
+        &self,
+        sys: &fsisph_hydro::HydroSystem<'_, D>,
+        thermo: &fsisph_hydro::Thermo,
+        v_half: &[Vector<D>],
+        dudt0: &[f64],
+        out: &mut [f64],
+    ) {
+        delegate!(self, f => f.compatible_dudt(sys, thermo, v_half, dudt0, out))
+    }
+    fn save_state(&self) -> Vec<f64> {
+        delegate!(self, f => f.save_state())
+    }
+    fn restore_state(&mut self, data: &[f64]) -> Result<(), fsisph_hydro::HydroError> {
+        delegate!(self, f => f.restore_state(data))
+    }
+    fn dt_vote(
+        &self,
+        sys: &fsisph_hydro::HydroSystem<'_, D>,
+        thermo: &fsisph_hydro::Thermo,
+        derivs: &fsisph_hydro::Derivatives<D>,
+        cfl: f64,
+    ) -> fsisph_hydro::DtVote {
+        delegate!(self, f => f.dt_vote(sys, thermo, derivs, cfl))
+    }
+}
+
+pub type Sim<const D: usize> = Simulation<D, AnyForm<D>, CellList>;
+
+pub fn gas(gamma: f64) -> Material {
+    Material::fluid(Arc::new(GammaLawGas::new(gamma).unwrap()))
+}
+
+/// 1-D walls at both ends.
+pub fn walls_1d(sim: &mut Sim<1>, lo: f64, hi: f64) {
+    sim.add_wall(ReflectingWall {
+        axis: 0,
+        position: lo,
+        side: WallSide::Lower,
+    });
+    sim.add_wall(ReflectingWall {
+        axis: 0,
+        position: hi,
+        side: WallSide::Upper,
+    });
+}
+
+pub struct SodResult {
+    pub l1_rho: f64,
+    pub l1_p: f64,
+    pub l1_v: f64,
+    pub energy_drift: f64,
+}
+
+/// The Sod set-up of sph-integrators/tests/sod.rs (γ = 1.4, equal masses, N_L particles in
+/// [0, 0.5], walls, Wendland C4, n_perh 4, limited MG C_l = 1, C_q = 2), L1 over [0.1, 0.9].
+pub fn run_sod(form: Form, n_left: usize) -> SodResult {
+    let gamma = 1.4;
+    let mut materials = Materials::new();
+    materials.add("gas", gas(gamma)).unwrap();
+    let n_per_h = 4.0;
+    let dx_l = 0.5 / n_left as f64;
+    let n_right = n_left / 8;
+    let dx_r = 0.5 / n_right as f64;
+    let m = dx_l;
+    let mut p = Particles::<1>::new();
+    for k in 0..n_left {
+        p.push(ParticleInit {
+            pos: Vector::<1>::new((k as f64 + 0.5) * dx_l),
+            vel: Vector::<1>::zeros(),
+            mass: m,
+            rho: 1.0,
+            u: 1.0 / ((gamma - 1.0) * 1.0),
+            h: n_per_h * dx_l,
+            material: MaterialId(0),
+        });
+    }
+    for k in 0..n_right {
+        p.push(ParticleInit {
+            pos: Vector::<1>::new(0.5 + (k as f64 + 0.5) * dx_r),
+            vel: Vector::<1>::zeros(),
+            mass: m,
+            rho: 0.125,
+            u: 0.1 / ((gamma - 1.0) * 0.125),
+            h: n_per_h * dx_r,
+            material: MaterialId(0),
+        });
+    }
+    let f = AnyForm::new(form, n_per_h, viscosity(n_per_h));
+    let mut sim = Simulation::new(
+        p,
+        materials,
+        Domain::open(),
+        f,
+        CellList::default(),
+        IntegratorConfig::default(),
+    )
+    .unwrap();
+    walls_1d(&mut sim, 0.0, 1.0);
+    sim.initialize().unwrap();
+    let e0 = sim.total_energy();
+    let t_end = 0.2;
+    while sim.time() < t_end {
+        sim.step(t_end).unwrap();
+    }
+    let exact = solve(
+        &GasState::ideal(1.0, 0.0, 1.0, gamma).unwrap(),
+        &GasState::ideal(0.125, 0.0, 0.1, gamma).unwrap(),
+    )
+    .unwrap();
+    let parts = sim.real_particles();
+    let thermo = sim.output_thermo().unwrap();
+    let x: Vec<f64> = parts.pos().iter().map(|v| v.x).collect();
+    let ex: Vec<_> = x
+        .iter()
+        .map(|&xi| exact.sample((xi - 0.5) / t_end))
+        .collect();
+    let rho_e: Vec<f64> = ex.iter().map(|s| s.rho).collect();
+    let p_e: Vec<f64> = ex.iter().map(|s| s.p).collect();
+    let v_e: Vec<f64> = ex.iter().map(|s| s.u).collect();
+    let v: Vec<f64> = parts.vel().iter().map(|v| v.x).collect();
+    let l1 = |c: &[f64], e: &[f64]| mean_norms(&x, c, e, 0.1, 0.9).unwrap().l1;
+    SodResult {
+        l1_rho: l1(parts.rho(), &rho_e),
+        l1_p: l1(&thermo.pressure, &p_e),
+        l1_v: l1(&v, &v_e),
+        energy_drift: ((sim.total_energy() - e0) / e0).abs(),
+    }
+}
+
+/// Planar Noh (validation.md §3.2): x ∈ [0, 1], wall at 0, N particles, ρ = 1, v = −1,
+/// u ≈ 0 (P0 = 1e-6... here u = 1e-6/((γ−1)ρ)), γ = 5/3, t = 0.6; returns the integral L1(ρ) over
+/// [0.05, 0.35] against the analytic solution.
+pub fn run_noh(form: Form, n: usize, n_per_h: f64) -> f64 {
+    let gamma = 5.0 / 3.0;
+    let mut materials = Materials::new();
+    materials.add("gas", gas(gamma)).unwrap();
+    let dx = 1.0 / n as f64;
+    let mut p = Particles::<1>::new();
+    for k in 0..n {
+        p.push(ParticleInit {
+            pos: Vector::<1>::new((k as f64 + 0.5) * dx),
+            vel: Vector::<1>::new(-1.0),
+            mass: dx,
+            rho: 1.0,
+            u: 1e-6 / ((gamma - 1.0) * 1.0),
+            h: n_per_h * dx,
+            material: MaterialId(0),
+        });
+    }
+    let f = AnyForm::new(form, n_per_h, viscosity(n_per_h));
+    let mut sim = Simulation::new(
+        p,
+        materials,
+        Domain::open(),
+        f,
+        CellList::default(),
+        IntegratorConfig::default(),
+    )
+    .unwrap();
+    sim.add_wall(ReflectingWall {
+        axis: 0,
+        position: 0.0,
+        side: WallSide::Lower,
+    });
+    sim.initialize().unwrap();
+    let t_end = 0.6;
+    while sim.time() < t_end {
+        sim.step(t_end).unwrap();
+    }
+    let parts = sim.real_particles();
+    let x: Vec<f64> = parts.pos().iter().map(|v| v.x).collect();
+    // Analytic planar Noh: ρ = 4 behind the shock at x_s = t/3, 1 ahead (validation.md §3.1).
+    let xs = t_end / 3.0;
+    let exact: Vec<f64> = x
+        .iter()
+        .map(|&xi| if xi < xs { 4.0 } else { 1.0 })
+        .collect();
+    integral_norms(&x, parts.rho(), &exact, 0.05, 0.35)
+        .unwrap()
+        .l1
+}
