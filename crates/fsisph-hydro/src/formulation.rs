@@ -216,6 +216,18 @@ pub trait Formulation<const D: usize>: Send + Sync {
         thermo: &mut Thermo,
     ) -> Result<(), HydroError>;
 
+    /// Recompute only what the time-step vote needs (pressure and sound speed), when the
+    /// state will change again before the next evaluation (the start of an RK2 step: its
+    /// correction factors would be recomputed after the predictor anyway). The default does
+    /// the full [`Formulation::update_aux`].
+    fn update_thermo(
+        &mut self,
+        sys: &HydroSystem<'_, D>,
+        thermo: &mut Thermo,
+    ) -> Result<(), HydroError> {
+        self.update_aux(sys, thermo)
+    }
+
     /// Evaluate the derivatives of the real particles.
     fn evaluate(
         &mut self,

@@ -293,6 +293,22 @@ where
         Ok(())
     }
 
+    fn update_thermo(
+        &mut self,
+        sys: &HydroSystem<'_, D>,
+        thermo: &mut Thermo,
+    ) -> Result<(), HydroError> {
+        let n = sys.particles.len();
+        thermo.resize(n);
+        evaluate_eos(
+            sys.particles,
+            sys.materials,
+            n,
+            &mut thermo.pressure,
+            &mut thermo.sound_speed,
+        )
+    }
+
     fn evaluate(
         &mut self,
         sys: &HydroSystem<'_, D>,
@@ -351,7 +367,7 @@ where
                     };
                     acc.moment += f * p.dwdq_i.abs();
                     acc.max_q = acc.max_q.max(t.q_i);
-                    acc.max_vij = acc.max_vij.max(t.v_ij.norm());
+                    acc.max_vij = acc.max_vij.max(t.v_ij.norm_squared());
                     if xsph != 0.0 {
                         let w = 0.5 * (mass[i] / rho[i] * p.w_i + mass[j] / rho[j] * p.w_j);
                         acc.xsph += t.v_ij * w;
@@ -400,7 +416,7 @@ where
         out.max_vij
             .par_iter_mut()
             .zip(&accs)
-            .for_each(|(o, a)| *o = a.max_vij);
+            .for_each(|(o, a)| *o = a.max_vij.sqrt());
         out.dxdt.par_iter_mut().enumerate().for_each(|(i, o)| {
             let a = &accs[i];
             *o = if xsph != 0.0 {

@@ -136,7 +136,7 @@ impl<const D: usize> ArtificialViscosity<D> for MonaghanGingold {
     fn name(&self) -> &'static str {
         "monaghan-gingold"
     }
-    #[inline]
+    #[inline(always)]
     fn pair(&self, p: &ViscosityPair<'_, D>) -> ViscousTerms {
         self.terms(p, &p.v_ij)
     }
@@ -189,26 +189,36 @@ impl<const D: usize> ArtificialViscosity<D> for LimitedMonaghanGingold {
     fn name(&self) -> &'static str {
         "limited-monaghan-gingold"
     }
-    #[inline]
+    #[inline(always)]
     fn pair(&self, p: &ViscosityPair<'_, D>) -> ViscousTerms {
         // Half separation x_ij = ½ r_ij; quadratic forms are invariant under r -> −r, so the
         // limiter is the same seen from either particle.
         let x = p.r_ij * 0.5;
-        let gi = (p.grad_v_i * x).dot(&x);
-        let gj = (p.grad_v_j * x).dot(&x);
+        let lx_i = p.grad_v_i * x;
+        let lx_j = p.grad_v_j * x;
+        let gi = lx_i.dot(&x);
+        let gj = lx_j.dot(&x);
+        // φ = VL(min(r_i, r_j)) vanishes unless g_i and g_j have the same sign (r_i = g_i/g_j
+        // up to the 1e-30 guard): skip the limiter entirely in that common case.
+        if !(gi * gj > 0.0) {
+            return self.base.terms(p, &p.v_ij);
+        }
         let ri = gi / (gj.signum() * gj.abs().max(1e-30));
         let rj = gj / (gi.signum() * gi.abs().max(1e-30));
         let mut phi = van_leer(ri.min(rj));
-        let r = p.r_ij.norm();
-        let q_min = (r / p.h_i).min(r / p.h_j);
+        // Proximity fold for very close pairs, q_min = r/max(h_i, h_j) < q_crit, tested on
+        // squares so that the common case costs no square root or division.
         let q_crit = self.eta_crit_frac / self.n_per_h;
-        let q_fold = self.eta_fold_frac / self.n_per_h;
-        if q_min < q_crit {
+        let h_big = p.h_i.max(p.h_j);
+        let r2 = p.r_ij.norm_squared();
+        if r2 < q_crit * q_crit * h_big * h_big {
+            let q_min = r2.sqrt() / h_big;
+            let q_fold = self.eta_fold_frac / self.n_per_h;
             let z = (q_min - q_crit) / q_fold;
             phi *= (-z * z).exp();
         }
         // v_i' = v_i − φ L_i x, v_j' = v_j + φ L_j x.
-        let v = p.v_ij - (p.grad_v_i * x + p.grad_v_j * x) * phi;
+        let v = p.v_ij - (lx_i + lx_j) * phi;
         self.base.terms(p, &v)
     }
     fn uses_balsara(&self) -> bool {
@@ -237,7 +247,7 @@ impl<const D: usize> ArtificialViscosity<D> for AnyViscosity {
             AnyViscosity::Limited(q) => ArtificialViscosity::<D>::name(q),
         }
     }
-    #[inline]
+    #[inline(always)]
     fn pair(&self, p: &ViscosityPair<'_, D>) -> ViscousTerms {
         match self {
             AnyViscosity::MonaghanGingold(q) => q.pair(p),

@@ -44,5 +44,6 @@ mod simulation;
 
 pub use packages::{BodyForce, ConstantGravity, ReflectingWall, WallSide};
 pub use simulation::{
-    IntegratorConfig, IntegratorError, IntegratorKind, IntegratorState, Simulation, StepInfo,
+    IntegratorConfig, IntegratorError, IntegratorKind, IntegratorState, PhaseTimes, Simulation,
+    StepInfo,
 };

@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 use sph_core::{Dim, Dimension, Particles, SymTensor, Vector};
 use sph_neighbors::{Domain, NeighborError, NeighborSearch, VerletList};
 use sph_strength::{StrengthState, advance_stress};
+use std::time::Instant;
 use thiserror::Error;
 
 /// Which integrator advances the state.
@@ -118,6 +119,30 @@ pub enum IntegratorError {
     Checkpoint(String),
 }
 
+/// Wall time spent in each phase of the steps so far (seconds), the app's profile output.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct PhaseTimes {
+    /// Neighbour search (skin checks and rebuilds) and ghost construction.
+    pub neighbors: f64,
+    /// Start-of-step summations (density).
+    pub summation: f64,
+    /// Derived fields: EOS and correction factors.
+    pub aux: f64,
+    /// Derivative evaluation (the force loop).
+    pub evaluate: f64,
+    /// Compatible-energy passes.
+    pub compatible: f64,
+    /// State updates, boundaries and the time-step vote.
+    pub update: f64,
+}
+
+impl PhaseTimes {
+    /// Sum of all phases.
+    pub fn total(&self) -> f64 {
+        self.neighbors + self.summation + self.aux + self.evaluate + self.compatible + self.update
+    }
+}
+
 /// What one step did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepInfo {
@@ -186,6 +211,7 @@ pub struct Simulation<const D: usize, F, S> {
     /// After a restore, the leapfrog must rebuild the derived fields of the last evaluation's
     /// state before its first kick.
     refresh_eval_state: bool,
+    times: PhaseTimes,
 }
 
 impl<const D: usize, F: Formulation<D>, S: NeighborSearch<D>> Simulation<D, F, S>
@@ -270,6 +296,7 @@ where
             radii: Vec::new(),
             rebuilds: 0,
             refresh_eval_state: false,
+            times: PhaseTimes::default(),
         })
     }
 
@@ -328,6 +355,11 @@ where
     /// Derivatives of the last evaluation.
     pub fn derivatives(&self) -> &Derivatives<D> {
         &self.state.derivs
+    }
+
+    /// Wall time per phase so far.
+    pub fn phase_times(&self) -> &PhaseTimes {
+        &self.times
     }
 
     /// Number of neighbour-table builds so far.
@@ -477,25 +509,44 @@ where
 
     /// Ghosts, neighbours, start-of-step summations and derived fields for the current state.
     fn prepare(&mut self, summations: bool) -> Result<usize, IntegratorError> {
+        self.prepare_with(summations, true)
+    }
+
+    /// As [`Self::prepare`]; `full_aux = false` recomputes only pressure and sound speed.
+    fn prepare_with(&mut self, summations: bool, full_aux: bool) -> Result<usize, IntegratorError> {
+        let t = Instant::now();
         self.rebuild_ghosts();
         let mut rebuilt = self.update_neighbors()? as usize;
+        self.times.neighbors += t.elapsed().as_secs_f64();
         if summations {
+            let t = Instant::now();
             let mut rho = self.particles.rho().to_vec();
             let r = self.formulation.pre_step(&system!(self), &mut rho);
             r.map_err(|e| self.hydro_err(e))?;
             self.particles.rho_mut()[..self.n_real].copy_from_slice(&rho[..self.n_real]);
+            self.times.summation += t.elapsed().as_secs_f64();
+            let t = Instant::now();
             self.rebuild_ghosts();
             rebuilt += self.update_neighbors()? as usize;
+            self.times.neighbors += t.elapsed().as_secs_f64();
         }
-        let r = self
-            .formulation
-            .update_aux(&system!(self), &mut self.thermo);
+        let t = Instant::now();
+        let r = if full_aux {
+            self.formulation
+                .update_aux(&system!(self), &mut self.thermo)
+        } else {
+            self.formulation
+                .update_thermo(&system!(self), &mut self.thermo)
+        };
         r.map_err(|e| self.hydro_err(e))?;
+        self.times.aux += t.elapsed().as_secs_f64();
         Ok(rebuilt)
     }
 
     fn evaluate(&mut self, out: &mut Derivatives<D>) -> Result<(), IntegratorError> {
+        let t = Instant::now();
         let r = self.formulation.evaluate(&system!(self), &self.thermo, out);
+        self.times.evaluate += t.elapsed().as_secs_f64();
         r.map_err(|e| self.hydro_err(e))?;
         for f in &self.forces {
             f.add_acceleration(&self.particles, self.state.time, &mut out.dvdt);
@@ -504,7 +555,8 @@ where
     }
 
     /// Compatible du/dt with time-centred velocities `v_c` of the real particles.
-    fn compatible(&self, v_c: &[Vector<D>], dudt0: &[f64]) -> Vec<f64> {
+    fn compatible(&mut self, v_c: &[Vector<D>], dudt0: &[f64]) -> Vec<f64> {
+        let t = Instant::now();
         let n = self.particles.len();
         let mut v = v_c.to_vec();
         v.resize(n, Vector::<D>::zeros());
@@ -515,6 +567,7 @@ where
         let mut out = vec![0.0; self.n_real];
         self.formulation
             .compatible_dudt(&self.system(), &self.thermo, &v, &d0, &mut out);
+        self.times.compatible += t.elapsed().as_secs_f64();
         out
     }
 
@@ -600,6 +653,8 @@ where
         if !self.state.initialized {
             self.initialize()?;
         }
+        let t = Instant::now();
+        let before = self.times.total();
         let saved = (
             self.real_particles(),
             self.state.clone(),
@@ -609,6 +664,8 @@ where
             IntegratorKind::Rk2 => self.step_rk2(t_stop),
             IntegratorKind::LeapfrogKdk => self.step_kdk(t_stop),
         };
+        // Whatever the phases did not account for is the update work.
+        self.times.update += t.elapsed().as_secs_f64() - (self.times.total() - before);
         match result {
             Ok(info) => {
                 self.check_state()?;
@@ -731,7 +788,9 @@ where
     }
 
     fn step_rk2(&mut self, t_stop: f64) -> Result<StepInfo, IntegratorError> {
-        let mut rebuilt = self.prepare(true)?;
+        // Start of step: summation density and the pressures the time step needs; the
+        // correction factors are recomputed after the predictor, where they are used.
+        let mut rebuilt = self.prepare_with(true, false)?;
         let (dt, vote) = self.choose_dt(t_stop)?;
         let base = self.real_particles();
         // Predictor: half step with the previous derivatives (spec §4.1 step 3).

@@ -44,18 +44,18 @@ macro_rules! impl_dynamic {
             fn sigma(&self) -> f64 {
                 dispatch!(self, k => Kernel::<$d>::sigma(k))
             }
-            #[inline]
+            #[inline(always)]
             fn w(&self, q: f64) -> f64 {
                 dispatch!(self, k => Kernel::<$d>::w(k, q))
             }
-            #[inline]
+            #[inline(always)]
             fn dw_dq(&self, q: f64) -> f64 {
                 dispatch!(self, k => Kernel::<$d>::dw_dq(k, q))
             }
             fn d2w_dq2(&self, q: f64) -> f64 {
                 dispatch!(self, k => Kernel::<$d>::d2w_dq2(k, q))
             }
-            #[inline]
+            #[inline(always)]
             fn w_dw(&self, q: f64) -> (f64, f64) {
                 dispatch!(self, k => Kernel::<$d>::w_dw(k, q))
             }
