@@ -200,7 +200,7 @@ impl<const D: usize> ArtificialViscosity<D> for LimitedMonaghanGingold {
         let gj = lx_j.dot(&x);
         // φ = VL(min(r_i, r_j)) vanishes unless g_i and g_j have the same sign (r_i = g_i/g_j
         // up to the 1e-30 guard): skip the limiter entirely in that common case.
-        if !(gi * gj > 0.0) {
+        if gi * gj <= 0.0 || (gi * gj).is_nan() {
             return self.base.terms(p, &p.v_ij);
         }
         let ri = gi / (gj.signum() * gj.abs().max(1e-30));
