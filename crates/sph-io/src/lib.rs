@@ -71,6 +71,7 @@ mod font;
 mod image;
 mod plot;
 mod render;
+pub mod scene;
 mod summary;
 #[cfg(test)]
 mod test_util;

@@ -1,0 +1,338 @@
+//! Scene → particles, materials, domain, packages and the [`Simulation`].
+
+use crate::RunError;
+use crate::formulation::{DynFormulation, build_formulation};
+use fsisph_hydro::{DensityUpdate, Material, Materials};
+use sph_core::{Dim, Dimension, ParticleInit, Particles, Vector};
+use sph_eos::{EosRegistry, EquationOfState};
+use sph_integrators::{
+    ConstantGravity, IntegratorConfig, IntegratorKind, ReflectingWall, Simulation, WallSide,
+};
+use sph_io::scene::{
+    BoundarySpec, DensityName, IntegratorName, LatticeKind, Scene, ShapeSpec, SideName, SourceSpec,
+    Weighting,
+};
+use sph_kernels::{Kernel, KernelKind};
+use sph_neighbors::{CellList, Domain};
+use sph_problems::{
+    AaBox, Ball, Region, cubic_lattice, cubic_lattice_spacing, hexagonal_lattice,
+    mass_matched_spacing, select,
+};
+use std::sync::Arc;
+
+/// The simulation type the runner drives in dimension `D`.
+pub type Sim<const D: usize> = Simulation<D, DynFormulation<D>, CellList>;
+
+fn vec_d<const D: usize>(v: &[f64]) -> Vector<D> {
+    Vector::<D>::from_column_slice(v)
+}
+
+/// The scene's materials, built with [`EosRegistry::with_builtins`].
+pub fn build_materials(scene: &Scene, file: &str) -> Result<Materials, RunError> {
+    let registry = EosRegistry::with_builtins();
+    let mut materials = Materials::new();
+    for (k, m) in scene.materials.iter().enumerate() {
+        let setup = |message: String| RunError::Setup {
+            file: file.to_string(),
+            key: format!("materials.{k}.eos"),
+            message,
+        };
+        let eos: Arc<dyn EquationOfState> = Arc::from(
+            registry
+                .build_spec(&m.eos)
+                .map_err(|e| setup(e.to_string()))?,
+        );
+        let density = match m.density {
+            DensityName::Summation => DensityUpdate::Summation,
+            DensityName::Continuity => DensityUpdate::Continuity,
+        };
+        let material = Material {
+            eos,
+            strength: None,
+            density,
+        };
+        materials
+            .add(m.name.clone(), material)
+            .map_err(|e| RunError::Setup {
+                file: file.to_string(),
+                key: format!("materials.{k}.name"),
+                message: e.to_string(),
+            })?;
+    }
+    Ok(materials)
+}
+
+fn region_shape<const D: usize>(shape: &ShapeSpec) -> Box<dyn Region<D>> {
+    match shape {
+        ShapeSpec::Box { lo, hi } => Box::new(AaBox::<D> {
+            lo: vec_d(lo),
+            hi: vec_d(hi),
+        }),
+        ShapeSpec::Ball { center, radius } => Box::new(Ball::<D> {
+            center: vec_d(center),
+            radius: *radius,
+        }),
+    }
+}
+
+/// The initial particles: every region's lattice inside its shape, minus the space of the
+/// regions before it (an earlier region wins where they overlap). Particle mass is
+/// ρ × (lattice cell volume), so a region that tiles its box carries exactly ρV; h is
+/// `n_per_h` × (cell volume)^(1/D); u is given or follows from the EOS and the pressure.
+/// Energy sources are applied last.
+pub fn build_particles<const D: usize>(
+    scene: &Scene,
+    materials: &Materials,
+    file: &str,
+) -> Result<Particles<D>, RunError>
+where
+    Dim<D>: Dimension<D>,
+    KernelKind: Kernel<D>,
+{
+    let mut particles = Particles::<D>::new();
+    let shapes: Vec<Box<dyn Region<D>>> = scene
+        .regions
+        .iter()
+        .map(|r| region_shape::<D>(&r.shape))
+        .collect();
+    // Spacing (as the D-th root of the cell volume) and density of region 0, the reference
+    // of `mass_match`.
+    let mut reference: Option<(f64, f64)> = None;
+    for (k, r) in scene.regions.iter().enumerate() {
+        let setup = |key: &str, message: String| RunError::Setup {
+            file: file.to_string(),
+            key: format!("regions.{k}{key}"),
+            message,
+        };
+        let (lo, hi) = r.shape.bounds();
+        let (lo, hi) = (vec_d::<D>(&lo), vec_d::<D>(&hi));
+        let spacing = match (r.spacing, r.mass_match, reference) {
+            (Some(dx), _, _) => Some(dx),
+            (None, true, Some((dx_ref, rho_ref))) => Some(
+                mass_matched_spacing::<D>(dx_ref, rho_ref, r.rho)
+                    .map_err(|e| setup(".mass_match", e.to_string()))?,
+            ),
+            _ => None,
+        };
+        let (points, cell_volume) = match (r.lattice, spacing, &r.n) {
+            (LatticeKind::Hexagonal, Some(dx), _) => {
+                let (pts, (sx, sy)) = hexagonal_lattice(
+                    Vector::<2>::new(lo[0], lo[1]),
+                    Vector::<2>::new(hi[0], hi[1]),
+                    dx,
+                )
+                .map_err(|e| setup(".spacing", e.to_string()))?;
+                (
+                    pts.iter()
+                        .map(|p| vec_d::<D>(p.as_slice()))
+                        .collect::<Vec<_>>(),
+                    sx * sy,
+                )
+            }
+            (LatticeKind::Cubic, Some(dx), _) => {
+                let (pts, s) = cubic_lattice_spacing::<D>(lo, hi, dx)
+                    .map_err(|e| setup(".spacing", e.to_string()))?;
+                (pts, s.iter().product::<f64>())
+            }
+            (LatticeKind::Cubic, None, Some(n)) => {
+                let mut counts = [1usize; D];
+                counts.copy_from_slice(n);
+                let pts =
+                    cubic_lattice::<D>(lo, hi, counts).map_err(|e| setup(".n", e.to_string()))?;
+                let v: f64 = (0..D).map(|a| (hi[a] - lo[a]) / counts[a] as f64).product();
+                (pts, v)
+            }
+            _ => {
+                return Err(setup(
+                    ".spacing",
+                    "give `spacing`, `n` (cubic only) or `mass_match = true` after a region with one"
+                        .into(),
+                ));
+            }
+        };
+        let dx_eff = cell_volume.powf(1.0 / D as f64);
+        if k == 0 {
+            reference = Some((dx_eff, r.rho));
+        }
+        let earlier: Vec<&dyn Region<D>> = shapes[..k].iter().map(|b| b.as_ref()).collect();
+        let name = format!("regions.{k}");
+        let inside = select(&points, shapes[k].as_ref(), &earlier, &name).map_err(|e| {
+            setup(
+                "",
+                format!(
+                    "{e} (spacing {dx_eff}; earlier regions take precedence where they overlap)"
+                ),
+            )
+        })?;
+        let mat = materials.by_name(&r.material).ok_or_else(|| {
+            setup(
+                ".material",
+                format!("`{}` is not a material of this scene", r.material),
+            )
+        })?;
+        let eos = &materials
+            .get(mat)
+            .map_err(|e| setup(".material", e.to_string()))?
+            .eos;
+        let u = match (r.u, r.pressure) {
+            (Some(u), _) => u,
+            (None, Some(p)) => eos
+                .specific_energy(r.rho, p)
+                .map_err(|e| setup(".pressure", e.to_string()))?,
+            (None, None) => return Err(setup(".pressure", "give `pressure` or `u`".into())),
+        };
+        let vel = r
+            .velocity
+            .as_deref()
+            .map_or(Vector::<D>::zeros(), vec_d::<D>);
+        let mass = r.rho * cell_volume;
+        let h = scene.kernel.n_per_h * dx_eff;
+        for pos in inside {
+            particles.push(ParticleInit {
+                pos,
+                vel,
+                mass,
+                rho: r.rho,
+                u,
+                h,
+                material: mat,
+            });
+        }
+    }
+    for (k, src) in scene.sources.iter().enumerate() {
+        apply_source(&mut particles, src, scene.kernel.kind).map_err(|message| {
+            RunError::Setup {
+                file: file.to_string(),
+                key: format!("sources.{k}"),
+                message,
+            }
+        })?;
+    }
+    Ok(particles)
+}
+
+/// Deposit an energy-point source: the k particles nearest to the centre (ties broken by
+/// index, so the choice is deterministic) share E with weights w_i = W(r_i, h_s),
+/// h_s = 2 r_k / extent (so the k-th particle sits at half the support and every chosen
+/// particle has a positive weight), or equally; u_i += E w_i / (m_i Σ w).
+fn apply_source<const D: usize>(
+    p: &mut Particles<D>,
+    src: &SourceSpec,
+    kernel: KernelKind,
+) -> Result<(), String>
+where
+    Dim<D>: Dimension<D>,
+    KernelKind: Kernel<D>,
+{
+    let SourceSpec::EnergyPoint {
+        energy,
+        center,
+        particles: k,
+        weighting,
+    } = src;
+    let c = vec_d::<D>(center);
+    if *k > p.len() {
+        return Err(format!(
+            "`particles` = {k} exceeds the {} particles of the scene",
+            p.len()
+        ));
+    }
+    let mut order: Vec<(f64, usize)> = p
+        .pos()
+        .iter()
+        .enumerate()
+        .map(|(i, x)| ((x - c).norm(), i))
+        .collect();
+    order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let chosen = &order[..*k];
+    let r_k = chosen.last().map_or(0.0, |c| c.0);
+    let weights: Vec<f64> = match weighting {
+        Weighting::Kernel if r_k > 0.0 => {
+            let h_s = 2.0 * r_k / Kernel::<D>::extent(&kernel);
+            chosen.iter().map(|(r, _)| kernel.value(*r, h_s)).collect()
+        }
+        _ => vec![1.0; *k],
+    };
+    let total: f64 = weights.iter().sum();
+    let mass: Vec<f64> = chosen.iter().map(|(_, i)| p.mass()[*i]).collect();
+    let u = p.u_mut();
+    for ((w, (_, i)), m) in weights.iter().zip(chosen).zip(mass) {
+        u[*i] += energy * w / (total * m);
+    }
+    Ok(())
+}
+
+/// The scene's domain: a box with periodic axes, or open.
+pub fn build_domain<const D: usize>(scene: &Scene) -> Domain<D> {
+    match (&scene.domain.lo, &scene.domain.hi) {
+        (Some(lo), Some(hi)) => {
+            let mut periodic = [false; D];
+            if let Some(p) = &scene.domain.periodic {
+                periodic.copy_from_slice(p);
+            }
+            Domain::new(vec_d(lo), vec_d(hi), periodic)
+        }
+        _ => Domain::open(),
+    }
+}
+
+/// The integrator settings of `[integrator]`.
+pub fn integrator_config(scene: &Scene) -> IntegratorConfig {
+    let i = &scene.integrator;
+    IntegratorConfig {
+        kind: match i.kind {
+            IntegratorName::Rk2 => IntegratorKind::Rk2,
+            IntegratorName::LeapfrogKdk => IntegratorKind::LeapfrogKdk,
+        },
+        cfl: i.cfl,
+        dt_growth: i.dt_growth,
+        dt_min: i.dt_min,
+        dt_max: i.dt_max.unwrap_or(f64::INFINITY),
+        dt_initial: i.dt_initial.unwrap_or(f64::INFINITY),
+        compatible_energy: i.compatible_energy,
+        skin_fraction: i.skin_fraction,
+    }
+}
+
+/// Build the whole simulation (not yet initialised).
+pub fn build_simulation<const D: usize>(scene: &Scene, file: &str) -> Result<Sim<D>, RunError>
+where
+    Dim<D>: Dimension<D>,
+    KernelKind: Kernel<D>,
+{
+    let formulation = build_formulation::<D>(scene, file)?;
+    let materials = build_materials(scene, file)?;
+    let particles = build_particles::<D>(scene, &materials, file)?;
+    let mut sim = Simulation::new(
+        particles,
+        materials,
+        build_domain::<D>(scene),
+        formulation,
+        CellList::default(),
+        integrator_config(scene),
+    )
+    .map_err(|e| RunError::Setup {
+        file: file.to_string(),
+        key: "integrator".into(),
+        message: e.to_string(),
+    })?;
+    for b in &scene.boundaries {
+        let BoundarySpec::ReflectingWall {
+            axis,
+            position,
+            side,
+        } = *b;
+        sim.add_wall(ReflectingWall {
+            axis,
+            position,
+            side: match side {
+                SideName::Lower => WallSide::Lower,
+                SideName::Upper => WallSide::Upper,
+            },
+        });
+    }
+    if let Some(g) = &scene.gravity {
+        sim.add_body_force(Box::new(ConstantGravity::<D> { g: vec_d(&g.g) }));
+    }
+    Ok(sim)
+}

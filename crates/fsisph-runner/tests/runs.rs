@@ -1,0 +1,229 @@
+//! End-to-end runs: output contract, determinism across thread counts, bitwise resume,
+//! failure handling and the Sod/Noh accuracy through the scene path.
+
+use fsisph_runner::{AnyCheckpoint, RunError, RunOptions, RunOutcome, RunReport, resume, run};
+use sph_io::scene::SceneSource;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+fn scene(name: &str, sets: &[&str]) -> SceneSource {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenes")
+        .join(name);
+    SceneSource::read(path, sets.iter().map(|s| s.to_string()).collect()).unwrap()
+}
+
+fn out_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("fsisph-runner-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn opts(out: &Path, threads: usize) -> RunOptions {
+    RunOptions {
+        out_dir: Some(out.to_path_buf()),
+        threads: Some(threads),
+        ..Default::default()
+    }
+}
+
+fn finished(r: Result<RunOutcome, RunError>) -> RunReport {
+    match r.unwrap() {
+        RunOutcome::Finished(rep) => rep,
+        o => panic!("not finished: {o:?}"),
+    }
+}
+
+/// Sod at a quarter of the shipped resolution, to t = 0.05.
+const SMALL_SOD: [&str; 3] = [
+    "regions.0.n=[100]",
+    "scene.end_time=0.05",
+    "output.snapshot_every=0.02",
+];
+
+#[test]
+fn output_contract_files_header_and_summary_keys() {
+    let out = out_dir("contract");
+    let rep = finished(run(&scene("sod.toml", &SMALL_SOD), opts(&out, 1)));
+    let csv = std::fs::read_to_string(out.join("final.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next().unwrap(), "id,material,x,vx,mass,rho,u,P,cs,h");
+    // 0.5/0.04 = 12.5 right-hand cells round to 13.
+    assert_eq!(lines.count(), 100 + 13);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "steps",
+        "end_time",
+        "wall_seconds",
+        "particles",
+        "particle_steps_per_second",
+        "energy_error_relative",
+        "momentum_error",
+    ] {
+        assert!(
+            json.get(key).is_some(),
+            "summary.json lacks `{key}`: {json}"
+        );
+    }
+    assert_eq!(json["particles"], 113);
+    assert_eq!(json["end_time"], 0.05);
+    assert_eq!(json["steps"].as_u64(), Some(rep.summary.steps));
+    // Snapshots at 0, 0.02, 0.04 and the end, listed in the .pvd.
+    let pvd = std::fs::read_to_string(out.join("snapshots/snapshot.pvd")).unwrap();
+    assert_eq!(pvd.matches("<DataSet").count(), 4, "{pvd}");
+    assert!(out.join("snapshots/snapshot_00003.vtu").exists());
+    assert!(out.join("final_rho.png").exists());
+    // Compatible energy: total energy conserved to round-off (walls do no work).
+    assert!(
+        rep.summary.energy_error_relative.abs() < 1e-12,
+        "{}",
+        rep.summary.energy_error_relative
+    );
+    assert!(rep.l1.contains_key("l1_rho"));
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn one_and_two_threads_give_bitwise_identical_states() {
+    // 2-D so that the pair loops are split across threads: a 24² Sedov box, a few steps.
+    let sets = [
+        "regions.0.n=[24,24]",
+        "scene.end_time=0.002",
+        "output.png=false",
+        "output.formats=[]",
+    ];
+    let (a, b) = (out_dir("thr1"), out_dir("thr2"));
+    finished(run(&scene("sedov-2d.toml", &sets), opts(&a, 1)));
+    finished(run(&scene("sedov-2d.toml", &sets), opts(&b, 2)));
+    let fa = std::fs::read(a.join("final.csv")).unwrap();
+    let fb = std::fs::read(b.join("final.csv")).unwrap();
+    assert!(fa == fb, "final.csv differs between 1 and 2 threads");
+    // The file writes every float with round-trip precision, so equal bytes = equal bits.
+    let _ = (std::fs::remove_dir_all(&a), std::fs::remove_dir_all(&b));
+}
+
+#[test]
+fn stop_then_resume_is_bitwise_identical_to_an_uninterrupted_run() {
+    let full = out_dir("full");
+    let rep = finished(run(&scene("sod.toml", &SMALL_SOD), opts(&full, 2)));
+
+    let part = out_dir("part");
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    let o = RunOptions {
+        out_dir: Some(part.clone()),
+        threads: Some(2),
+        // Stop once half the time has passed (Ctrl-C would do the same at any step).
+        progress: Some(Box::new(move |p| {
+            if p.time >= 0.5 * p.end_time {
+                flag.store(true, Ordering::SeqCst);
+            }
+        })),
+        stop: Some(stop),
+    };
+    let ck = match run(&scene("sod.toml", &SMALL_SOD), o).unwrap() {
+        RunOutcome::Stopped {
+            checkpoint,
+            time,
+            steps,
+        } => {
+            assert!((0.025..0.05).contains(&time) && steps > 0 && steps < rep.summary.steps);
+            checkpoint
+        }
+        o => panic!("did not stop: {o:?}"),
+    };
+    assert!(!part.join("final.csv").exists());
+    // The checkpoint carries the scene and its overrides.
+    let any = AnyCheckpoint::read(&ck).unwrap();
+    assert_eq!(any.source().overrides, SMALL_SOD.map(String::from).to_vec());
+    let resumed = finished(resume(
+        &ck,
+        RunOptions {
+            threads: Some(1),
+            ..Default::default()
+        },
+    ));
+    assert_eq!(resumed.out_dir, part);
+    assert_eq!(resumed.summary.steps, rep.summary.steps);
+    let a = std::fs::read(full.join("final.csv")).unwrap();
+    let b = std::fs::read(part.join("final.csv")).unwrap();
+    assert!(
+        a == b,
+        "resumed final.csv differs from the uninterrupted run"
+    );
+    // The energy error is measured against the original initial state.
+    assert_eq!(
+        resumed.summary.energy_error_relative,
+        rep.summary.energy_error_relative
+    );
+    let pvd = std::fs::read_to_string(part.join("snapshots/snapshot.pvd")).unwrap();
+    assert_eq!(pvd.matches("<DataSet").count(), 4, "{pvd}");
+    let _ = (
+        std::fs::remove_dir_all(&full),
+        std::fs::remove_dir_all(&part),
+    );
+}
+
+#[test]
+fn a_failing_run_saves_the_last_good_state_and_the_diagnostic() {
+    // dt_min far above any stable step: the first step collapses.
+    let out = out_dir("fail");
+    let sets = ["regions.0.n=[50]", "integrator.dt_min=0.01"];
+    let e = run(&scene("sod.toml", &sets), opts(&out, 1)).unwrap_err();
+    assert!(!e.is_input_error());
+    let m = e.to_string();
+    assert!(
+        m.contains("simulation failed") && m.contains("below the minimum"),
+        "{m}"
+    );
+    let diag = std::fs::read_to_string(out.join("error.txt")).unwrap();
+    assert!(diag.contains("below the minimum"), "{diag}");
+    // The checkpoint holds the state at t = 0 and can be read back.
+    match AnyCheckpoint::read(&out.join("checkpoint.bin")).unwrap() {
+        AnyCheckpoint::D1(c) => {
+            assert_eq!(c.state.time, 0.0);
+            assert_eq!(c.particles.len(), 56);
+        }
+        other => panic!("wrong dimension: {:?}", other.source().file),
+    }
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn sod_through_the_scene_meets_the_validation_gates() {
+    // The shipped scene at full resolution (N_L = 400): gates of validation.md §1.4,
+    // mean |error| over [0.1, 0.9] against the exact Riemann solution.
+    let out = out_dir("sodgate");
+    let rep = finished(run(
+        &scene("sod.toml", &["output.formats=[]"]),
+        opts(&out, 2),
+    ));
+    let l1 = &rep.l1;
+    eprintln!("sod L1: {l1:?}");
+    assert!(l1["l1_rho"] < 0.0075, "{l1:?}");
+    assert!(l1["l1_p"] < 0.008, "{l1:?}");
+    assert!(l1["l1_v"] < 0.016, "{l1:?}");
+    // Walls push with the initial pressures until a wave arrives (none does by t = 0.2):
+    // ΔP_x = (P_L − P_R) t = 0.9 · 0.2 = 0.18 (to the viscous/ghost transient, 1e-6).
+    let dp = rep.summary.extra["momentum_error_absolute"];
+    assert!((dp - 0.18).abs() < 1e-6, "ΔP = {dp}");
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn noh_through_the_scene_meets_the_validation_gates() {
+    // validation.md §3.4: ρ L1 (integral norm over [0.05, 0.35]) < 0.10, v L1 < 0.04.
+    let out = out_dir("noh");
+    let rep = finished(run(
+        &scene("noh-planar.toml", &["output.formats=[]"]),
+        opts(&out, 2),
+    ));
+    let l1 = &rep.l1;
+    eprintln!("noh L1: {l1:?}");
+    assert!(l1["l1_rho"] < 0.10, "{l1:?}");
+    assert!(l1["l1_v"] < 0.04, "{l1:?}");
+    assert!(rep.summary.energy_error_relative.abs() < 1e-12);
+    std::fs::remove_dir_all(&out).unwrap();
+}

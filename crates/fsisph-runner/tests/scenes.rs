@@ -1,0 +1,218 @@
+//! The shipped scenes parse, validate and build; bad input gives one-line errors.
+
+use fsisph_runner::{RunError, RunOptions, build_materials, build_particles, list_scenes, run};
+use sph_io::scene::SceneSource;
+use std::path::PathBuf;
+
+fn scenes_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenes")
+}
+
+fn scene(name: &str) -> PathBuf {
+    scenes_dir().join(name)
+}
+
+#[test]
+fn every_shipped_scene_parses_validates_and_builds() {
+    let entries = list_scenes(&scenes_dir()).unwrap();
+    let names: Vec<_> = entries.iter().map(|e| e.name.as_str()).collect();
+    for want in ["sod", "noh-planar", "sedov-2d", "sedov-3d"] {
+        assert!(names.contains(&want), "{names:?}");
+    }
+    for e in &entries {
+        assert!(
+            !e.description.is_empty(),
+            "{} has no description",
+            e.path.display()
+        );
+        let src = SceneSource::read(&e.path, vec![]).unwrap();
+        let s = src.parse().unwrap_or_else(|err| panic!("{err}"));
+        let m = build_materials(&s, &src.file).unwrap();
+        // Total mass: each region tiles its box, so Σm = Σ ρ V exactly up to round-off.
+        let (count, mass, energy) = match s.scene.dim {
+            1 => summarise(&build_particles::<1>(&s, &m, &src.file).unwrap()),
+            2 => summarise(&build_particles::<2>(&s, &m, &src.file).unwrap()),
+            _ => summarise(&build_particles::<3>(&s, &m, &src.file).unwrap()),
+        };
+        let expect_mass: f64 = s
+            .regions
+            .iter()
+            .map(|r| {
+                let (lo, hi) = r.shape.bounds();
+                r.rho * lo.iter().zip(&hi).map(|(a, b)| b - a).product::<f64>()
+            })
+            .sum();
+        // 1e-12: a sum of ≤ 33k equal terms loses at most ~N·ε relative.
+        assert!(
+            (mass - expect_mass).abs() < 1e-12 * expect_mass,
+            "{}: mass {mass} vs {expect_mass}",
+            s.scene.name
+        );
+        let expected_count = match s.scene.name.as_str() {
+            "sod" => 450,
+            "noh-planar" => 100,
+            "sedov-2d" => 128 * 128,
+            "sedov-3d" => 32 * 32 * 32,
+            _ => count,
+        };
+        assert_eq!(count, expected_count, "{}", s.scene.name);
+        if s.scene.name.starts_with("sedov") {
+            // The source deposits E = 1 on top of the ambient u = P0/((γ−1)ρ0) = 1.5e-6.
+            let ambient = 1.5e-6 * expect_mass;
+            // 1e-11: a naive sum of 32768 terms carries ~N·ε ≈ 4e-12 of round-off.
+            assert!(
+                (energy - ambient - 1.0).abs() < 1e-11,
+                "{}: E = {energy}",
+                s.scene.name
+            );
+        }
+    }
+}
+
+fn summarise<const D: usize>(p: &sph_core::Particles<D>) -> (usize, f64, f64) {
+    let mass: f64 = p.mass().iter().sum();
+    let energy: f64 = p.mass().iter().zip(p.u()).map(|(m, u)| m * u).sum();
+    (p.len(), mass, energy)
+}
+
+fn run_err(sets: &[&str]) -> RunError {
+    let src = SceneSource::read(
+        scene("sod.toml"),
+        sets.iter().map(|s| s.to_string()).collect(),
+    )
+    .unwrap();
+    let out = std::env::temp_dir().join(format!("fsisph-runner-bad-{}", std::process::id()));
+    let r = run(
+        &src,
+        RunOptions {
+            out_dir: Some(out),
+            threads: Some(1),
+            ..Default::default()
+        },
+    );
+    match r {
+        Err(e) => e,
+        Ok(o) => panic!("expected an error, got {o:?}"),
+    }
+}
+
+fn text_err(edit: impl Fn(&str) -> String) -> String {
+    let text = std::fs::read_to_string(scene("sod.toml")).unwrap();
+    let e = SceneSource::new("sod.toml", edit(&text), vec![])
+        .parse()
+        .unwrap_err();
+    let m = e.to_string();
+    assert!(!m.contains('\n'), "not one line: {m}");
+    m
+}
+
+#[test]
+fn malformed_toml_names_file_and_line() {
+    let m = text_err(|t| t.replace("end_time = 0.2", "end_time = 0.2.3"));
+    let text = std::fs::read_to_string(scene("sod.toml")).unwrap();
+    let line = text
+        .lines()
+        .position(|l| l.starts_with("end_time"))
+        .unwrap()
+        + 1;
+    assert!(
+        m.starts_with(&format!("sod.toml:{line}: `scene.end_time`")),
+        "{m}"
+    );
+}
+
+#[test]
+fn unknown_key_lists_the_allowed_keys() {
+    let m = text_err(|t| t.replace("cfl = 0.25", "cfll = 0.25"));
+    assert!(
+        m.contains("`integrator.cfll`") && m.contains("unknown field") && m.contains("`cfl`"),
+        "{m}"
+    );
+}
+
+#[test]
+fn negative_density_names_key_and_range() {
+    let e = run_err(&["regions.1.rho=-0.125"]);
+    assert!(e.is_input_error());
+    let m = e.to_string();
+    assert!(
+        m.contains("`regions.1.rho` = -0.125 is outside the allowed range (0, inf)"),
+        "{m}"
+    );
+}
+
+#[test]
+fn empty_regions_are_reported() {
+    // A box of zero width.
+    let m = run_err(&["regions.1.shape.lo=[1.0]"]).to_string();
+    assert!(
+        m.contains("regions.1.shape.hi.0") && m.contains("empty"),
+        "{m}"
+    );
+    // A box entirely inside an earlier region: valid TOML and physics, but no particles.
+    let e = run_err(&["regions.1.shape.lo=[0.1]", "regions.1.shape.hi=[0.2]"]);
+    assert!(e.is_input_error());
+    let m = e.to_string();
+    assert!(
+        m.contains("`regions.1`") && m.contains("contains no particles"),
+        "{m}"
+    );
+}
+
+#[test]
+fn wrong_vector_length_names_dim() {
+    let m = run_err(&["regions.0.velocity=[0.0, 1.0]"]).to_string();
+    assert!(
+        m.contains("`regions.0.velocity` has 2 components; `scene.dim` = 1 needs 1"),
+        "{m}"
+    );
+}
+
+#[test]
+fn unknown_material_lists_the_known_ones() {
+    let m = run_err(&["regions.0.material=\"air\""]).to_string();
+    assert!(
+        m.contains("`regions.0.material` `air` is not a material of this scene (known: gas)"),
+        "{m}"
+    );
+}
+
+#[test]
+fn unknown_formulation_lists_the_variants() {
+    let m = text_err(|t| t.replace("formulation = \"sph\"", "formulation = \"crksph\""));
+    assert!(
+        m.contains("`scene.formulation`") && m.contains("`sph`, `psph`") && m.contains("crksph"),
+        "{m}"
+    );
+}
+
+#[test]
+fn formulations_not_in_this_build_say_so() {
+    let e = run_err(&["scene.formulation=psph"]);
+    assert!(e.is_input_error());
+    assert!(
+        e.to_string()
+            .contains("formulation `psph` is not available in this build yet"),
+        "{e}"
+    );
+}
+
+#[test]
+fn several_problems_are_reported_together() {
+    let m = run_err(&[
+        "integrator.cfl=0",
+        "materials.0.eos.gamma=1.0",
+        "exact.left.rho=0",
+    ])
+    .to_string();
+    assert!(m.contains("3 invalid values"), "{m}");
+    assert!(
+        m.contains("`integrator.cfl` = 0 is outside the allowed range (0, 1]"),
+        "{m}"
+    );
+    assert!(
+        m.contains("`materials.0.eos`") && m.contains("gamma"),
+        "{m}"
+    );
+    assert!(m.contains("`exact.left.rho`"), "{m}");
+}
