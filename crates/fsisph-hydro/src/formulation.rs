@@ -257,6 +257,15 @@ pub trait Formulation<const D: usize>: Send + Sync {
     /// a fresh formulation).
     fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError>;
 
+    /// Particles were removed (`keep[i] == false` for the old real particle i) and `added`
+    /// new ones appended after the survivors (open boundaries). Per-particle private state
+    /// must follow. The default resets the private state (as a fresh formulation), which is
+    /// correct but loses the lagged fields for one evaluation.
+    fn particles_changed(&mut self, keep: &[bool], added: usize) {
+        let _ = (keep, added);
+        let _ = self.restore_state(&[]);
+    }
+
     /// Largest stable time step for this formulation (CFL factor included).
     fn dt_vote(
         &self,

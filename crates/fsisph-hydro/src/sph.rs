@@ -290,6 +290,13 @@ where
         } else {
             self.omega.iter_mut().for_each(|o| *o = 1.0);
         }
+        // Keep the viscosity's lagged fields sized to the current particles, ghosts as copies
+        // of their owners (idempotent: real entries are untouched), so a compatible pass that
+        // runs before the next evaluation can read every particle.
+        self.grad_v_lag.resize(n, Tensor::<D>::zeros());
+        sys.ghosts.copy_tensor(sys.n_real, &mut self.grad_v_lag);
+        self.balsara.resize(n, 1.0);
+        sys.ghosts.copy_scalar(sys.n_real, &mut self.balsara);
         Ok(())
     }
 
@@ -475,6 +482,35 @@ where
                 });
                 *o = du;
             });
+    }
+
+    fn particles_changed(&mut self, keep: &[bool], added: usize) {
+        // The last evaluation's gradient (per real particle) becomes the viscosity's copy at
+        // the next evaluation: keep the survivors' entries, zero for new particles.
+        if self.grad_v_next.len() == keep.len() {
+            let mut k = keep.iter();
+            self.grad_v_next.retain(|_| *k.next().unwrap_or(&true));
+            self.grad_v_next
+                .extend(std::iter::repeat_n(Tensor::<D>::zeros(), added));
+        } else {
+            self.grad_v_next.clear();
+        }
+        // The current copy and the Balsara factors are rebuilt from it at the next evaluation;
+        // until then (a leapfrog kick's compatible pass) the survivors keep theirs.
+        let n_old = keep.len();
+        if self.grad_v_lag.len() >= n_old {
+            self.grad_v_lag.truncate(n_old);
+            let mut k = keep.iter();
+            self.grad_v_lag.retain(|_| *k.next().unwrap_or(&true));
+            self.grad_v_lag
+                .extend(std::iter::repeat_n(Tensor::<D>::zeros(), added));
+        }
+        if self.balsara.len() >= n_old {
+            self.balsara.truncate(n_old);
+            let mut k = keep.iter();
+            self.balsara.retain(|_| *k.next().unwrap_or(&true));
+            self.balsara.extend(std::iter::repeat_n(1.0, added));
+        }
     }
 
     fn save_state(&self) -> Vec<f64> {

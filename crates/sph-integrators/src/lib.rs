@@ -42,7 +42,7 @@
 mod packages;
 mod simulation;
 
-pub use packages::{BodyForce, ConstantGravity, ReflectingWall, WallSide};
+pub use packages::{BodyForce, ConstantGravity, Inflow, Outflow, ReflectingWall, WallSide};
 pub use simulation::{
     IntegratorConfig, IntegratorError, IntegratorKind, IntegratorState, PhaseTimes, Simulation,
     StepInfo,

@@ -103,3 +103,141 @@ impl ReflectingWall {
         }
     }
 }
+
+/// An inflow plane: particles with a prescribed state (density, energy, velocity normal to the
+/// plane) are created upstream in a buffer of width `buffer` outside the domain and advected
+/// through it at the inflow speed; their derivatives are overridden while in the buffer, so the
+/// interior sees a full kernel support of inflow state. Once a particle crosses the plane it
+/// evolves freely. A new layer is created whenever the most upstream layer has moved one
+/// `spacing` into the buffer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Inflow<const D: usize> {
+    /// Axis normal to the plane.
+    pub axis: usize,
+    /// Plane coordinate.
+    pub position: f64,
+    /// Side of the domain interior: `Lower` means the interior is above the plane (flow along
+    /// +axis), `Upper` the opposite.
+    pub side: WallSide,
+    /// Buffer width (at least the kernel support radius).
+    pub buffer: f64,
+    /// Layer spacing along the axis.
+    pub spacing: f64,
+    /// Transverse positions of one layer (the axis component is ignored).
+    pub layer: Vec<Vector<D>>,
+    /// Prescribed density.
+    pub rho: f64,
+    /// Prescribed specific internal energy.
+    pub u: f64,
+    /// Inflow speed (> 0, into the domain).
+    pub speed: f64,
+    /// Mass of each created particle.
+    pub mass: f64,
+    /// Smoothing length of each created particle.
+    pub h: f64,
+    /// Material of the created particles.
+    pub material: sph_core::MaterialId,
+    /// Axis coordinate of the most upstream layer (moves with the flow).
+    pub upstream: f64,
+}
+
+impl<const D: usize> Inflow<D> {
+    /// Direction into the domain (+1 for a lower plane).
+    pub fn sign(&self) -> f64 {
+        match self.side {
+            WallSide::Lower => 1.0,
+            WallSide::Upper => -1.0,
+        }
+    }
+
+    /// The prescribed velocity.
+    pub fn velocity(&self) -> Vector<D> {
+        let mut v = Vector::<D>::zeros();
+        v[self.axis] = self.sign() * self.speed;
+        v
+    }
+
+    /// True if `x` lies in the buffer (outside the domain, within `buffer` of the plane).
+    pub fn in_buffer(&self, x: &Vector<D>) -> bool {
+        let d = self.sign() * (self.position - x[self.axis]);
+        d > 0.0 && d <= self.buffer + self.spacing
+    }
+
+    fn particle(&self, t: &Vector<D>, coord: f64) -> sph_core::ParticleInit<D> {
+        let mut pos = *t;
+        pos[self.axis] = coord;
+        sph_core::ParticleInit {
+            pos,
+            vel: self.velocity(),
+            mass: self.mass,
+            rho: self.rho,
+            u: self.u,
+            h: self.h,
+            material: self.material,
+        }
+    }
+
+    /// The layers that fill the buffer initially (call once before the run), and set
+    /// `upstream` to the last of them.
+    pub fn initial_particles(&mut self) -> Vec<sph_core::ParticleInit<D>> {
+        let n = (self.buffer / self.spacing).ceil() as usize;
+        let mut out = Vec::with_capacity(n * self.layer.len());
+        for k in 0..n {
+            let coord = self.position - self.sign() * (k as f64 + 0.5) * self.spacing;
+            out.extend(self.layer.iter().map(|t| self.particle(t, coord)));
+            self.upstream = coord;
+        }
+        out
+    }
+
+    /// Advance the upstream layer by `dt` and return the new layers needed to keep the buffer
+    /// full.
+    pub fn advance(&mut self, dt: f64) -> Vec<sph_core::ParticleInit<D>> {
+        self.upstream += self.sign() * self.speed * dt;
+        let mut out = Vec::new();
+        // The layer spacing is kept exactly: a new layer appears one spacing upstream of the
+        // last one as soon as that position is inside the buffer.
+        while self.sign() * (self.position - (self.upstream - self.sign() * self.spacing))
+            <= self.buffer
+        {
+            self.upstream -= self.sign() * self.spacing;
+            let coord = self.upstream;
+            out.extend(self.layer.iter().map(|t| self.particle(t, coord)));
+        }
+        out
+    }
+}
+
+/// An outflow plane: particles farther than `buffer` beyond it are removed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Outflow {
+    /// Axis normal to the plane.
+    pub axis: usize,
+    /// Plane coordinate.
+    pub position: f64,
+    /// Side of the domain interior (`Upper`: the interior is below the plane).
+    pub side: WallSide,
+    /// Distance beyond the plane after which particles are removed (≥ the support radius,
+    /// so that interior particles keep full support).
+    pub buffer: f64,
+}
+
+impl Outflow {
+    fn distance_beyond<const D: usize>(&self, x: &Vector<D>) -> f64 {
+        match self.side {
+            WallSide::Upper => x[self.axis] - self.position,
+            WallSide::Lower => self.position - x[self.axis],
+        }
+    }
+
+    /// True if the particle at `x` is past the plane (in the outflow buffer or gone).
+    pub fn beyond<const D: usize>(&self, x: &Vector<D>) -> bool {
+        self.distance_beyond(x) > 0.0
+    }
+
+    /// True if the particle at `x` has left for good.
+    pub fn gone<const D: usize>(&self, x: &Vector<D>) -> bool {
+        self.distance_beyond(x) > self.buffer
+    }
+}

@@ -2,7 +2,7 @@
 //! CheapSynchronousRK2, spec §4.1) and leapfrog kick–drift–kick, both with the compatible
 //! energy update (Owen 2014) so that total energy is conserved to round-off.
 
-use crate::packages::{BodyForce, ReflectingWall};
+use crate::packages::{BodyForce, Inflow, Outflow, ReflectingWall};
 use fsisph_hydro::{
     Derivatives, DtVote, Formulation, GhostMap, HydroError, HydroSystem, Materials, Thermo,
     evaluate_eos,
@@ -205,6 +205,9 @@ pub struct Simulation<const D: usize, F, S> {
     materials: Materials,
     walls: Vec<ReflectingWall>,
     forces: Vec<Box<dyn BodyForce<D>>>,
+    inflows: Vec<Inflow<D>>,
+    outflows: Vec<Outflow>,
+    frozen: Vec<sph_core::MaterialId>,
     config: IntegratorConfig,
     radii: Vec<f64>,
     rebuilds: usize,
@@ -292,6 +295,9 @@ where
             materials,
             walls: Vec::new(),
             forces: Vec::new(),
+            inflows: Vec::new(),
+            outflows: Vec::new(),
+            frozen: Vec::new(),
             config,
             radii: Vec::new(),
             rebuilds: 0,
@@ -303,6 +309,135 @@ where
     /// Add a reflecting wall (mirror ghosts).
     pub fn add_wall(&mut self, wall: ReflectingWall) {
         self.walls.push(wall);
+    }
+
+    /// Add an inflow plane; its buffer is filled now.
+    pub fn add_inflow(&mut self, mut inflow: Inflow<D>) {
+        let new = inflow.initial_particles();
+        self.inflows.push(inflow);
+        self.add_particles(new);
+    }
+
+    /// Add an outflow plane.
+    pub fn add_outflow(&mut self, outflow: Outflow) {
+        self.outflows.push(outflow);
+    }
+
+    /// Freeze every particle of a material: it keeps its position and state but still acts on
+    /// its neighbours (rigid walls, pistons at rest, fixed supports).
+    pub fn freeze_material(&mut self, material: sph_core::MaterialId) {
+        self.frozen.push(material);
+    }
+
+    /// Append real particles (inflow) and grow every per-particle array with them.
+    fn add_particles(&mut self, new: Vec<sph_core::ParticleInit<D>>) {
+        if new.is_empty() {
+            return;
+        }
+        self.particles.truncate(self.n_real);
+        let added = new.len();
+        let keep = vec![true; self.n_real];
+        for p in new {
+            let v = p.vel;
+            let u = p.u;
+            self.particles.push(p);
+            let st = &mut self.state;
+            if st.initialized {
+                push_zero_derivative(&mut st.derivs, v);
+                st.dudt_used.push(0.0);
+                st.v_eval.push(v);
+                st.u_eval.push(u);
+            }
+        }
+        if self.state.initialized {
+            let n = self.n_real + added;
+            let h = self.particles.h()[self.n_real..n].to_vec();
+            self.state.derivs.h_ideal[self.n_real..n].copy_from_slice(&h);
+        }
+        self.formulation.particles_changed(&keep, added);
+        self.n_real += added;
+        self.refresh_eval_state = true;
+    }
+
+    /// Remove the real particles whose `keep` flag is false (outflow).
+    fn remove_particles(&mut self, keep: &[bool]) {
+        if keep.iter().all(|&k| k) {
+            return;
+        }
+        self.particles.truncate(self.n_real);
+        self.particles
+            .retain(keep)
+            .expect("keep has one flag per real particle");
+        let st = &mut self.state;
+        if st.initialized {
+            retain_derivatives(&mut st.derivs, keep);
+            retain_vec(&mut st.dudt_used, keep);
+            retain_vec(&mut st.v_eval, keep);
+            retain_vec(&mut st.u_eval, keep);
+        }
+        self.formulation.particles_changed(keep, 0);
+        self.n_real = self.particles.len();
+        self.refresh_eval_state = true;
+    }
+
+    /// The prescribed velocity of a constrained particle: frozen materials (zero), particles
+    /// in an inflow buffer (the inflow velocity) and particles past an outflow plane (their
+    /// own velocity: they coast out without feeling the truncated support at the far edge).
+    fn constraint(&self, i: usize) -> Option<Vector<D>> {
+        let p = &self.particles;
+        if self.frozen.contains(&p.material()[i]) {
+            return Some(Vector::<D>::zeros());
+        }
+        let x = &p.pos()[i];
+        if let Some(f) = self.inflows.iter().find(|f| f.in_buffer(x)) {
+            return Some(f.velocity());
+        }
+        if self.outflows.iter().any(|o| o.beyond(x)) {
+            return Some(p.vel()[i]);
+        }
+        None
+    }
+
+    fn has_constraints(&self) -> bool {
+        !(self.frozen.is_empty() && self.inflows.is_empty() && self.outflows.is_empty())
+    }
+
+    /// Override the derivatives of constrained particles: they move at the prescribed
+    /// velocity and keep their state.
+    fn constrain(&self, d: &mut Derivatives<D>) {
+        if !self.has_constraints() {
+            return;
+        }
+        for i in 0..self.n_real {
+            if let Some(v) = self.constraint(i) {
+                d.dvdt[i] = Vector::<D>::zeros();
+                d.dxdt[i] = v;
+                d.dudt[i] = 0.0;
+                d.drhodt[i] = 0.0;
+                d.h_ideal[i] = self.particles.h()[i];
+                if let Some(s) = d.dsdt.as_mut() {
+                    s[i] = SymTensor::zeros();
+                }
+            }
+        }
+    }
+
+    /// After a step: remove particles past the outflow planes, create inflow layers.
+    fn open_boundaries(&mut self, dt: f64) {
+        if !self.outflows.is_empty() {
+            let keep: Vec<bool> = self.particles.pos()[..self.n_real]
+                .iter()
+                .map(|x| !self.outflows.iter().any(|o| o.gone(x)))
+                .collect();
+            self.remove_particles(&keep);
+        }
+        if !self.inflows.is_empty() {
+            let mut new = Vec::new();
+            for f in &mut self.inflows {
+                new.extend(f.advance(dt));
+            }
+            self.add_particles(new);
+        }
     }
 
     /// Add a body force.
@@ -523,6 +658,14 @@ where
             let mut rho = self.particles.rho().to_vec();
             let r = self.formulation.pre_step(&system!(self), &mut rho);
             r.map_err(|e| self.hydro_err(e))?;
+            // Constrained particles keep their prescribed density.
+            if self.has_constraints() {
+                for (i, r) in rho.iter_mut().enumerate().take(self.n_real) {
+                    if self.constraint(i).is_some() {
+                        *r = self.particles.rho()[i];
+                    }
+                }
+            }
             self.particles.rho_mut()[..self.n_real].copy_from_slice(&rho[..self.n_real]);
             self.times.summation += t.elapsed().as_secs_f64();
             let t = Instant::now();
@@ -551,6 +694,7 @@ where
         for f in &self.forces {
             f.add_acceleration(&self.particles, self.state.time, &mut out.dvdt);
         }
+        self.constrain(out);
         Ok(())
     }
 
@@ -567,6 +711,14 @@ where
         let mut out = vec![0.0; self.n_real];
         self.formulation
             .compatible_dudt(&self.system(), &self.thermo, &v, &d0, &mut out);
+        // Constrained particles keep their energy.
+        if self.has_constraints() {
+            for (i, du) in out.iter_mut().enumerate() {
+                if self.constraint(i).is_some() {
+                    *du = 0.0;
+                }
+            }
+        }
         self.times.compatible += t.elapsed().as_secs_f64();
         out
     }
@@ -669,6 +821,7 @@ where
         match result {
             Ok(info) => {
                 self.check_state()?;
+                self.open_boundaries(info.dt);
                 Ok(info)
             }
             Err(e) => {
@@ -917,4 +1070,40 @@ where
         self.ghosts.copy_vector(n, &mut v);
         self.particles.vel_mut().copy_from_slice(&v);
     }
+}
+
+fn push_zero_derivative<const D: usize>(d: &mut Derivatives<D>, v: Vector<D>) {
+    d.dvdt.push(Vector::<D>::zeros());
+    d.dudt.push(0.0);
+    d.drhodt.push(0.0);
+    d.dxdt.push(v);
+    d.grad_v.push(sph_core::Tensor::<D>::zeros());
+    if let Some(s) = d.dsdt.as_mut() {
+        s.push(SymTensor::zeros());
+    }
+    d.h_ideal.push(0.0);
+    d.max_q.push(0.0);
+    d.max_vij.push(0.0);
+}
+
+fn retain_vec<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
+    if v.len() != keep.len() {
+        return;
+    }
+    let mut k = keep.iter();
+    v.retain(|_| *k.next().unwrap_or(&true));
+}
+
+fn retain_derivatives<const D: usize>(d: &mut Derivatives<D>, keep: &[bool]) {
+    retain_vec(&mut d.dvdt, keep);
+    retain_vec(&mut d.dudt, keep);
+    retain_vec(&mut d.drhodt, keep);
+    retain_vec(&mut d.dxdt, keep);
+    retain_vec(&mut d.grad_v, keep);
+    if let Some(s) = d.dsdt.as_mut() {
+        retain_vec(s, keep);
+    }
+    retain_vec(&mut d.h_ideal, keep);
+    retain_vec(&mut d.max_q, keep);
+    retain_vec(&mut d.max_vij, keep);
 }
