@@ -48,7 +48,7 @@ fn scene(two: bool) -> Scene {
                 rho,
                 u: 1.0 / (0.4 * rho),
                 h: N_PER_H * dx,
-                material: MaterialId(inside as u32),
+                material: MaterialId(inside as u16),
             });
         }
     }

@@ -83,7 +83,6 @@ impl<'a, const D: usize, K: Kernel<D>> PairGeometry<'a, D, K> {
     pub fn for_each_pair(&self, i: usize, mut f: impl FnMut(&Pair<D>)) {
         let xi = self.pos[i];
         let hi = self.h[i];
-        let inv_hi = 1.0 / hi;
         let norm_i = 1.0 / pow_d::<D>(hi);
         let extent = self.kernel.extent();
         for &j in self.neighbors.row(i) {
@@ -96,13 +95,15 @@ impl<'a, const D: usize, K: Kernel<D>> PairGeometry<'a, D, K> {
                 continue;
             }
             let r = r2.sqrt();
-            let q_i = r * inv_hi;
+            // q and the gradient factor are computed with the same expression for h_i and
+            // h_j, so that seen from j, `grad_j` is bitwise −`grad_i` seen from i (and
+            // `w_j` bitwise `w_i`): pair terms are then exactly antisymmetric.
+            let q_i = r / hi;
             let (wi, dwi) = self.kernel.w_dw(q_i);
             let (wj, dwj) = self.kernel.w_dw(r / hj);
             let norm_j = 1.0 / pow_d::<D>(hj);
-            // ∇W = w'(q)/h^{D+1} r̂: the scalar factor depends only on |r|, so the gradient is
-            // exactly antisymmetric under i <-> j.
-            let gi = dwi * norm_i * inv_hi / r;
+            // ∇W = w'(q)/h^{D+1} r̂: the scalar factor depends only on |r| and h.
+            let gi = dwi * norm_i / (hi * r);
             let gj = dwj * norm_j / (hj * r);
             f(&Pair {
                 j,

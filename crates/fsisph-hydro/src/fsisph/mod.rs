@@ -46,6 +46,10 @@ use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 const TINY: f64 = f64::EPSILON;
 /// ε² of the diffusion denominators r² + ε² h̄² (the viscosity's 1e-2, spec §2.1).
 const DIFF_EPS2: f64 = 1e-2;
+/// The f_ij partition (eq. 13) is used only where its denominator e_i + e_j is at least this
+/// fraction of |e_i| + |e_j|: below it f_ij amplifies round-off (and diverges where the
+/// consistent works cancel), and the pair falls back to the defect split.
+const FIJ_GUARD: f64 = 1e-2;
 
 /// The FSISPH formulation over kernel `K` and viscosity `Q`.
 #[derive(Debug)]
@@ -868,19 +872,19 @@ where
                         0.0
                     };
                     let sum = e_i + e_j;
-                    let share = if paper && sum != 0.0 && sum.abs() > 1e-6 * (e_i.abs() + e_j.abs())
-                    {
-                        // Eq. 13: f_ij = v_ij·A/(e_i + e_j), the same number seen from j.
-                        (work / sum) * e_i
-                    } else {
-                        // Spec §1.7: keep the consistent work, split the defect by |e|. The
-                        // weight is computed in index order so that w_i + w_j = 1 exactly.
-                        let delta = work - sum;
-                        let (ea, eb) = if i < j { (e_i, e_j) } else { (e_j, e_i) };
-                        let wa = (ea.abs() + TINY) / (ea.abs() + eb.abs() + 2.0 * TINY);
-                        let w_i = if i < j { wa } else { 1.0 - wa };
-                        e_i + w_i * delta
-                    };
+                    let share =
+                        if paper && sum != 0.0 && sum.abs() > FIJ_GUARD * (e_i.abs() + e_j.abs()) {
+                            // Eq. 13: f_ij = v_ij·A/(e_i + e_j), the same number seen from j.
+                            (work / sum) * e_i
+                        } else {
+                            // Spec §1.7: keep the consistent work, split the defect by |e|. The
+                            // weight is computed in index order so that w_i + w_j = 1 exactly.
+                            let delta = work - sum;
+                            let (ea, eb) = if i < j { (e_i, e_j) } else { (e_j, e_i) };
+                            let wa = (ea.abs() + TINY) / (ea.abs() + eb.abs() + 2.0 * TINY);
+                            let w_i = if i < j { wa } else { 1.0 - wa };
+                            e_i + w_i * delta
+                        };
                     du += mass[j] * (share + d);
                 });
                 *o = du;
