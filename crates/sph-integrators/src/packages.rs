@@ -5,6 +5,18 @@ use serde::{Deserialize, Serialize};
 use sph_core::{Particles, Vector};
 
 /// A body force (adds to dv/dt of real particles).
+///
+/// ```
+/// use sph_core::{Particles, Vector};
+/// use sph_integrators::{BodyForce, ConstantGravity};
+///
+/// let g = ConstantGravity::<2> { g: Vector::<2>::new(0.0, -9.81) };
+/// let mut a = vec![Vector::<2>::zeros(); 3];
+/// g.add_acceleration(&Particles::<2>::new(), 0.0, &mut a);
+/// assert_eq!(a[2].y, -9.81);
+/// // Potential energy per unit mass rises with height: φ = −g·x.
+/// assert!((g.potential(&Vector::<2>::new(0.0, 2.0)) - 19.62).abs() < 1e-12);
+/// ```
 pub trait BodyForce<const D: usize>: Send + Sync + std::fmt::Debug {
     /// Add the acceleration at time `t` to `dvdt` (length `n_real`).
     fn add_acceleration(&self, particles: &Particles<D>, t: f64, dvdt: &mut [Vector<D>]);

@@ -220,6 +220,20 @@ pub fn mass_matched_spacing<const D: usize>(
 }
 
 /// A region of space that selects particles.
+///
+/// ```
+/// use sph_core::Vector;
+/// use sph_problems::{Region, cubic_lattice, select};
+///
+/// /// A half-plane y > 0 of a 2-D box, written by a user.
+/// struct Upper;
+/// impl Region<2> for Upper {
+///     fn contains(&self, x: &Vector<2>) -> bool { x.y > 0.0 }
+///     fn volume(&self) -> f64 { 0.5 }
+/// }
+/// let pts = cubic_lattice::<2>(Vector::<2>::new(-0.5, -0.5), Vector::<2>::new(0.5, 0.5), [4, 4]).unwrap();
+/// assert_eq!(select(&pts, &Upper, &[], "upper").unwrap().len(), 8);
+/// ```
 pub trait Region<const D: usize>: Send + Sync {
     /// True if the point lies in the region.
     fn contains(&self, x: &Vector<D>) -> bool;
