@@ -287,3 +287,68 @@ pub fn owen_weight(dudt0_i: f64, dudt0_j: f64, du: f64) -> f64 {
     let b = (dudt0_j * s).max(EPS);
     a / (a + b)
 }
+
+/// A formulation chosen at run time. The dynamic call happens once per pass over the
+/// particles, not per pair, so it costs nothing measurable; every method (including the ones
+/// with defaults) is forwarded, so a boxed formulation behaves exactly like the concrete one.
+impl<const D: usize> Formulation<D> for Box<dyn Formulation<D>> {
+    fn name(&self) -> &'static str {
+        (**self).name()
+    }
+    fn kernel_extent(&self) -> f64 {
+        (**self).kernel_extent()
+    }
+    fn pre_step(&mut self, sys: &HydroSystem<'_, D>, rho: &mut [f64]) -> Result<(), HydroError> {
+        (**self).pre_step(sys, rho)
+    }
+    fn update_aux(
+        &mut self,
+        sys: &HydroSystem<'_, D>,
+        thermo: &mut Thermo,
+    ) -> Result<(), HydroError> {
+        (**self).update_aux(sys, thermo)
+    }
+    fn update_thermo(
+        &mut self,
+        sys: &HydroSystem<'_, D>,
+        thermo: &mut Thermo,
+    ) -> Result<(), HydroError> {
+        (**self).update_thermo(sys, thermo)
+    }
+    fn evaluate(
+        &mut self,
+        sys: &HydroSystem<'_, D>,
+        thermo: &Thermo,
+        out: &mut Derivatives<D>,
+    ) -> Result<(), HydroError> {
+        (**self).evaluate(sys, thermo, out)
+    }
+    fn compatible_dudt(
+        &self,
+        sys: &HydroSystem<'_, D>,
+        thermo: &Thermo,
+        v_half: &[Vector<D>],
+        dudt0: &[f64],
+        out: &mut [f64],
+    ) {
+        (**self).compatible_dudt(sys, thermo, v_half, dudt0, out)
+    }
+    fn save_state(&self) -> Vec<f64> {
+        (**self).save_state()
+    }
+    fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError> {
+        (**self).restore_state(data)
+    }
+    fn particles_changed(&mut self, keep: &[bool], added: usize) {
+        (**self).particles_changed(keep, added)
+    }
+    fn dt_vote(
+        &self,
+        sys: &HydroSystem<'_, D>,
+        thermo: &Thermo,
+        derivs: &Derivatives<D>,
+        cfl: f64,
+    ) -> DtVote {
+        (**self).dt_vote(sys, thermo, derivs, cfl)
+    }
+}

@@ -97,6 +97,13 @@ where
         &self.p_bar
     }
 
+    /// Pressure-energy volume (γ − 1) m u / P̄ of particle k.
+    #[inline(always)]
+    fn volume(&self, sys: &HydroSystem<'_, D>, k: usize) -> f64 {
+        let part = sys.particles;
+        self.gm1[part.material()[k].index()] * part.mass()[k] * part.u()[k] / self.p_bar[k]
+    }
+
     /// γ − 1 of every material; an error names the first material that is not a gamma-law gas.
     fn gammas(sys: &HydroSystem<'_, D>) -> Result<Vec<f64>, HydroError> {
         sys.materials
@@ -293,7 +300,16 @@ where
                     let t = this.terms(sys, thermo, i, p);
                     dv -= t.delta * mass[p.j];
                     du += mass[p.j] * t.coef_i * t.v_ij.dot(&p.grad_i);
-                    kin.add(sys, i, p, &t.v_ij, t.q_i);
+                    // PSPH's volume element is (γ−1) m u / P̄ (the pressure-energy form), not
+                    // m/ρ with the smeared summation density: use it for the ideal-h
+                    // weighting of other-material neighbours.
+                    let vr = this.volume(sys, p.j) / this.volume(sys, i);
+                    let ratio = if vr.is_finite() && vr > 0.0 {
+                        Some(vr)
+                    } else {
+                        None
+                    };
+                    kin.add_weighted(sys, i, p, mass[p.j], &t.v_ij, t.q_i, t.v_ij.norm(), ratio);
                 });
                 (dv, du, kin)
             })

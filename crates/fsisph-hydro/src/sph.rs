@@ -3,7 +3,7 @@
 //! continuity and the viscosity limiter. XSPH is off by default (the paper's comparison runs
 //! all use XSPH = false; spec §9 note 4).
 
-use crate::engine::{Pair, PairGeometry, par_fill};
+use crate::engine::{PairGeometry, par_fill, pow_d};
 use crate::error::HydroError;
 use crate::formulation::{Derivatives, DtVote, Formulation, HydroSystem, Thermo, owen_weight};
 use crate::material::{DensityUpdate, evaluate_eos};
@@ -53,6 +53,12 @@ impl Default for SphConfig {
     }
 }
 
+/// Particles per block of the pair loops. A rayon task handles one block; blocks are fixed by
+/// the particle count alone and each particle sums its pairs in row order, so no result depends
+/// on the number of threads. 128 particles give a few hundred tasks at 10⁴–10⁶ particles:
+/// enough to balance two or more threads, few enough that task overhead is invisible.
+const BLOCK: usize = 128;
+
 /// Classic SPH over kernel `K` and viscosity `Q`, monomorphised so the physics inlines into
 /// the pair loop.
 #[derive(Debug, Clone)]
@@ -70,6 +76,186 @@ pub struct ClassicSph<const D: usize, K, Q> {
     grad_v_next: Vec<Tensor<D>>,
     /// Balsara factors from `grad_v_lag`.
     balsara: Vec<f64>,
+    /// Per-particle factors of the current pass (real and ghost): 1/h and P/(Ω ρ²).
+    scratch: Fields,
+    /// The pair scalars s_ij (Δ_ij = s_ij r_ij) of the last evaluation, for the compatible
+    /// energy pass; see [`PairCache`].
+    cache: PairCache,
+}
+
+/// Per-particle factors the pair loops read, computed once per pass instead of once per pair:
+/// a pair then needs multiplications only, and the same expression serves i and j, so pair
+/// terms stay exactly antisymmetric.
+#[derive(Debug, Clone, Default)]
+struct Fields {
+    /// 1/h.
+    inv_h: Vec<f64>,
+    /// P/(Ω ρ²), the pressure coefficient of the momentum equation (spec §3.1).
+    p_coef: Vec<f64>,
+}
+
+impl Fields {
+    fn refresh_inv_h(&mut self, h: &[f64]) {
+        self.inv_h.resize(h.len(), 0.0);
+        par_fill(&mut self.inv_h, |i| 1.0 / h[i]);
+    }
+
+    fn refresh_p_coef(&mut self, pressure: &[f64], omega: &[f64], rho: &[f64]) {
+        self.p_coef.resize(rho.len(), 0.0);
+        par_fill(&mut self.p_coef, |i| {
+            pressure[i] / (omega[i] * rho[i] * rho[i])
+        });
+    }
+}
+
+/// The pair scalars s_ij of the last evaluation, so that the compatible-energy pass uses
+/// *bitwise* the pair accelerations of that evaluation (Owen 2014) without recomputing the
+/// kernel, the viscosity and its limiter for every pair a second time.
+///
+/// One vector per [`BLOCK`] of real particles, holding s_ij for every pair within support
+/// (|r_ij| < max(R_i, R_j)), particle after particle, each in row order. The rows are sorted
+/// ascending after every neighbour build, so which pairs are within support and in which order
+/// depends only on the positions and smoothing lengths, not on when the (skin) table was
+/// built. The formulation contract (the compatible pass runs at the evaluation's positions)
+/// therefore makes the cache valid until the next evaluation; it is dropped on restore and when
+/// particles are added or removed, and a block whose pair count does not match is recomputed
+/// (giving the same bits, since the recomputation is the very function `evaluate` used).
+#[derive(Debug, Clone, Default)]
+struct PairCache {
+    /// (all particles, real particles) at the evaluation; `None` when empty.
+    shape: Option<(usize, usize)>,
+    blocks: Vec<Vec<f64>>,
+}
+
+impl PairCache {
+    fn clear(&mut self) {
+        self.shape = None;
+    }
+
+    /// Bytes held (capacities).
+    fn bytes(&self) -> usize {
+        self.blocks.iter().map(|b| b.capacity() * 8).sum::<usize>()
+            + self.blocks.capacity() * std::mem::size_of::<Vec<f64>>()
+    }
+}
+
+/// Read-only per-particle inputs of a pair term.
+struct PairInputs<'a, const D: usize> {
+    vel: &'a [Vector<D>],
+    h: &'a [f64],
+    inv_h: &'a [f64],
+    rho: &'a [f64],
+    c: &'a [f64],
+    p_coef: &'a [f64],
+    balsara: &'a [f64],
+    grad_v: &'a [Tensor<D>],
+}
+
+/// Everything one pair contributes, seen from i.
+struct PairTerms<const D: usize> {
+    /// Δ_ij = s r_ij with Δ_ij = (P_i/(Ω_i ρ_i²) + ½Π_i) ∇W_i + (P_j/(Ω_j ρ_j²) + ½Π_j) ∇W_j
+    /// (spec §3.1). Seen from j, s is bitwise the same and r_ij changes sign, so Δ_ji = −Δ_ij.
+    s: f64,
+    /// ∇W_i = g_i r_ij.
+    g_i: f64,
+    /// P_i/(Ω_i ρ_i²) + ½Π_i.
+    coef_i: f64,
+    /// v_i − v_j.
+    v_ij: Vector<D>,
+    /// Viscous pressure of i, Q_i = Π_i ρ_i² (time-step vote).
+    q_i: f64,
+    /// W(|r_ij|, h_i), W(|r_ij|, h_j).
+    w_i: f64,
+    w_j: f64,
+    /// w'(q_i).
+    dwdq_i: f64,
+}
+
+/// Kernel factors of one side k of a pair: (w(q_k)/h_k^D, w'(q_k), g_k) with q_k = r/h_k and
+/// ∇W_k = g_k r_ij, g_k = w'(q_k)/(h_k^{D+1} r). A function of (r, 1/r, 1/h_k) only, so both
+/// particles of a pair compute bitwise the same values for each side.
+#[inline(always)]
+fn kernel_side<const D: usize, K: Kernel<D>>(
+    kernel: &K,
+    r: f64,
+    inv_r: f64,
+    inv_h: f64,
+) -> (f64, f64, f64) {
+    let (w, dw) = kernel.w_dw(r * inv_h);
+    let norm = pow_d::<D>(inv_h);
+    (w * norm, dw, dw * (norm * inv_h) * inv_r)
+}
+
+/// Visit the neighbours j of i within the pair support (0 < |r_ij| < extent · max(h_i, h_j),
+/// the same test as [`PairGeometry::for_each_pair`]) with (j, r_ij, |r_ij|²), in row order.
+#[inline(always)]
+fn for_each_near<const D: usize, K: Kernel<D>>(
+    geo: &PairGeometry<'_, D, K>,
+    i: usize,
+    mut f: impl FnMut(usize, &Vector<D>, f64),
+) {
+    let xi = geo.pos[i];
+    let hi = geo.h[i];
+    let extent = geo.kernel.extent();
+    for &j in geo.neighbors.row(i) {
+        let j = j as usize;
+        let r_ij = geo.domain.displacement(&xi, &geo.pos[j]);
+        let r2 = r_ij.norm_squared();
+        let reach = extent * hi.max(geo.h[j]);
+        if r2 >= reach * reach || r2 == 0.0 {
+            continue;
+        }
+        f(j, &r_ij, r2);
+    }
+}
+
+/// Mutable views of one block of the evaluation's outputs.
+struct OutBlock<'a, const D: usize> {
+    dvdt: &'a mut [Vector<D>],
+    dudt: &'a mut [f64],
+    drhodt: &'a mut [f64],
+    dxdt: &'a mut [Vector<D>],
+    grad_v: &'a mut [Tensor<D>],
+    h_ideal: &'a mut [f64],
+    max_q: &'a mut [f64],
+    max_vij: &'a mut [f64],
+}
+
+/// Split `s` into its first `n` entries and the rest, leaving `s` as the rest.
+fn take_front<'a, T>(s: &mut &'a mut [T], n: usize) -> &'a mut [T] {
+    let (a, b) = std::mem::take(s).split_at_mut(n);
+    *s = b;
+    a
+}
+
+/// Split the outputs into blocks of [`BLOCK`] particles.
+fn out_blocks<const D: usize>(out: &mut Derivatives<D>) -> Vec<OutBlock<'_, D>> {
+    let n = out.len();
+    let mut dvdt = &mut out.dvdt[..];
+    let mut dudt = &mut out.dudt[..];
+    let mut drhodt = &mut out.drhodt[..];
+    let mut dxdt = &mut out.dxdt[..];
+    let mut grad_v = &mut out.grad_v[..];
+    let mut h_ideal = &mut out.h_ideal[..];
+    let mut max_q = &mut out.max_q[..];
+    let mut max_vij = &mut out.max_vij[..];
+    let mut blocks = Vec::with_capacity(n.div_ceil(BLOCK));
+    let mut start = 0;
+    while start < n {
+        let len = BLOCK.min(n - start);
+        blocks.push(OutBlock {
+            dvdt: take_front(&mut dvdt, len),
+            dudt: take_front(&mut dudt, len),
+            drhodt: take_front(&mut drhodt, len),
+            dxdt: take_front(&mut dxdt, len),
+            grad_v: take_front(&mut grad_v, len),
+            h_ideal: take_front(&mut h_ideal, len),
+            max_q: take_front(&mut max_q, len),
+            max_vij: take_front(&mut max_vij, len),
+        });
+        start += len;
+    }
+    blocks
 }
 
 impl<const D: usize, K: Kernel<D>, Q: ArtificialViscosity<D>> ClassicSph<D, K, Q>
@@ -88,6 +274,8 @@ where
             grad_v_lag: Vec::new(),
             grad_v_next: Vec::new(),
             balsara: Vec::new(),
+            scratch: Fields::default(),
+            cache: PairCache::default(),
         }
     }
 
@@ -101,46 +289,84 @@ where
         &self.omega
     }
 
+    /// Heap bytes held by the formulation's per-particle arrays (capacities): Ω, the lagged
+    /// and next velocity gradients, the Balsara factors, the per-pass factors and the pair
+    /// cache of the compatible-energy pass.
+    pub fn memory_bytes(&self) -> usize {
+        let t = std::mem::size_of::<Tensor<D>>();
+        8 * (self.omega.capacity()
+            + self.balsara.capacity()
+            + self.scratch.inv_h.capacity()
+            + self.scratch.p_coef.capacity())
+            + t * (self.grad_v_lag.capacity() + self.grad_v_next.capacity())
+            + self.cache.bytes()
+    }
+
     fn geometry<'a>(&'a self, sys: &HydroSystem<'a, D>) -> PairGeometry<'a, D, K> {
         PairGeometry::of(sys, &self.kernel)
     }
 
-    /// The symmetric pair term Δ_ij = T_i + T_j with T_k = (P_k/(Ω_k ρ_k²) + ½Π_k) ∇W_k
-    /// (spec §3.1), plus i's energy coefficient and viscous pressure. Written so that Δ seen
-    /// from j is exactly −Δ seen from i.
+    /// The pair term of (i, j) seen from i (spec §3.1). Written so that seen from j every
+    /// symmetric quantity (s, the kernel factors, the viscosity) has the same bits.
     #[inline(always)]
-    fn pair_delta(
+    fn pair_terms(
         &self,
-        sys: &HydroSystem<'_, D>,
-        thermo: &Thermo,
+        f: &PairInputs<'_, D>,
         i: usize,
-        p: &Pair<D>,
+        j: usize,
+        r_ij: &Vector<D>,
+        r2: f64,
     ) -> PairTerms<D> {
-        let part = sys.particles;
-        let (rho, vel, h) = (part.rho(), part.vel(), part.h());
-        let j = p.j;
-        let v_ij = vel[i] - vel[j];
+        let r = r2.sqrt();
+        let inv_r = 1.0 / r;
+        let (w_i, dwdq_i, g_i) = kernel_side::<D, K>(&self.kernel, r, inv_r, f.inv_h[i]);
+        let (w_j, _, g_j) = kernel_side::<D, K>(&self.kernel, r, inv_r, f.inv_h[j]);
+        let v_ij = f.vel[i] - f.vel[j];
         let visc = self.viscosity.pair(&ViscosityPair {
-            r_ij: p.r_ij,
+            r_ij: *r_ij,
             v_ij,
-            h_i: h[i],
-            h_j: h[j],
-            rho_i: rho[i],
-            rho_j: rho[j],
-            c_i: thermo.sound_speed[i],
-            c_j: thermo.sound_speed[j],
-            balsara_i: self.balsara_at(i),
-            balsara_j: self.balsara_at(j),
-            grad_v_i: self.grad_v_at(i),
-            grad_v_j: self.grad_v_at(j),
+            h_i: f.h[i],
+            h_j: f.h[j],
+            rho_i: f.rho[i],
+            rho_j: f.rho[j],
+            c_i: f.c[i],
+            c_j: f.c[j],
+            balsara_i: f.balsara[i],
+            balsara_j: f.balsara[j],
+            grad_v_i: &f.grad_v[i],
+            grad_v_j: &f.grad_v[j],
         });
-        let coef_i = thermo.pressure[i] / (self.omega[i] * rho[i] * rho[i]) + 0.5 * visc.pi_i;
-        let coef_j = thermo.pressure[j] / (self.omega[j] * rho[j] * rho[j]) + 0.5 * visc.pi_j;
+        let coef_i = f.p_coef[i] + 0.5 * visc.pi_i;
+        let coef_j = f.p_coef[j] + 0.5 * visc.pi_j;
         PairTerms {
-            delta: p.grad_i * coef_i + p.grad_j * coef_j,
+            s: g_i * coef_i + g_j * coef_j,
+            g_i,
             coef_i,
             v_ij,
-            q_i: visc.pi_i * rho[i] * rho[i],
+            q_i: visc.pi_i * f.rho[i] * f.rho[i],
+            w_i,
+            w_j,
+            dwdq_i,
+        }
+    }
+
+    /// The pair inputs over the given per-pass factors.
+    fn inputs<'a>(
+        &'a self,
+        sys: &HydroSystem<'a, D>,
+        thermo: &'a Thermo,
+        fields: &'a Fields,
+    ) -> PairInputs<'a, D> {
+        let part = sys.particles;
+        PairInputs {
+            vel: part.vel(),
+            h: part.h(),
+            inv_h: &fields.inv_h,
+            rho: part.rho(),
+            c: &thermo.sound_speed,
+            p_coef: &fields.p_coef,
+            balsara: &self.balsara,
+            grad_v: &self.grad_v_lag,
         }
     }
 
@@ -163,29 +389,37 @@ where
             let gv = &self.grad_v_lag;
             let c = &thermo.sound_speed;
             par_fill(&mut self.balsara, |i| balsara(&gv[i], c[i], h[i], eps2));
-        }
-    }
-
-    #[inline(always)]
-    fn balsara_at(&self, i: usize) -> f64 {
-        if self.viscosity.uses_balsara() {
-            self.balsara[i]
         } else {
-            1.0
+            self.balsara.iter_mut().for_each(|b| *b = 1.0);
         }
     }
 
+    /// The compatible du/dt of the real particles in `block` (particles `i0..i0 + out.len()`),
+    /// with the pair scalars `s(i, j, r_ij, r²)`.
     #[inline(always)]
-    fn grad_v_at(&self, i: usize) -> &Tensor<D> {
-        &self.grad_v_lag[i]
+    fn compatible_block(
+        geo: &PairGeometry<'_, D, K>,
+        mass: &[f64],
+        v_half: &[Vector<D>],
+        dudt0: &[f64],
+        i0: usize,
+        out: &mut [f64],
+        mut s: impl FnMut(usize, usize, &Vector<D>, f64) -> f64,
+    ) {
+        for (k, o) in out.iter_mut().enumerate() {
+            let i = i0 + k;
+            let mut du = 0.0;
+            for_each_near(geo, i, |j, r_ij, r2| {
+                // A_ij = −m_j Δ_ij = −m_j s_ij r_ij: the acceleration of i due to j. The
+                // pair's work on i is (v_j^½ − v_i^½)·A_ij; j's view of the same pair gives
+                // m_i/m_j times it, so the shares w and 1 − w conserve m_i du_ij in total.
+                let a_ij = r_ij * (-mass[j] * s(i, j, r_ij, r2));
+                let du_ij = (v_half[j] - v_half[i]).dot(&a_ij);
+                du += owen_weight(dudt0[i], dudt0[j], du_ij) * du_ij;
+            });
+            *o = du;
+        }
     }
-}
-
-struct PairTerms<const D: usize> {
-    delta: Vector<D>,
-    coef_i: f64,
-    v_ij: Vector<D>,
-    q_i: f64,
 }
 
 /// Per-particle accumulator of the force loop.
@@ -219,8 +453,10 @@ where
     /// density, with h = h_j (scatter, the reference code's choice, default) or h = h_i
     /// (gather, the textbook form); see [`DensitySum`].
     fn pre_step(&mut self, sys: &HydroSystem<'_, D>, rho: &mut [f64]) -> Result<(), HydroError> {
-        let geo = self.geometry(sys);
         let part = sys.particles;
+        self.scratch.refresh_inv_h(part.h());
+        let geo = self.geometry(sys);
+        let inv_h = &self.scratch.inv_h;
         let mass = part.mass();
         let summation: Vec<bool> = sys
             .materials
@@ -229,19 +465,43 @@ where
             .collect();
         let mat = part.material();
         let density_sum = self.config.density_sum;
+        let kernel = &self.kernel;
+        let extent = kernel.extent();
+        let w0 = kernel.w(0.0);
         rho[..sys.n_real]
-            .par_iter_mut()
+            .par_chunks_mut(BLOCK)
             .enumerate()
-            .for_each(|(i, r)| {
-                if !summation[mat[i].index()] {
-                    return;
+            .for_each(|(b, chunk)| {
+                for (k, r) in chunk.iter_mut().enumerate() {
+                    let i = b * BLOCK + k;
+                    if !summation[mat[i].index()] {
+                        continue;
+                    }
+                    let mut sum = mass[i] * (w0 * pow_d::<D>(inv_h[i]));
+                    // Pairs outside the support of the h used contribute exactly 0: skip them
+                    // before the square root.
+                    match density_sum {
+                        DensitySum::Gather => {
+                            let reach = extent * geo.h[i];
+                            let (ih, norm) = (inv_h[i], pow_d::<D>(inv_h[i]));
+                            for_each_near(&geo, i, |j, _, r2| {
+                                if r2 < reach * reach {
+                                    sum += mass[j] * (kernel.w(r2.sqrt() * ih) * norm);
+                                }
+                            });
+                        }
+                        DensitySum::Scatter => {
+                            for_each_near(&geo, i, |j, _, r2| {
+                                let reach = extent * geo.h[j];
+                                if r2 < reach * reach {
+                                    let ih = inv_h[j];
+                                    sum += mass[j] * (kernel.w(r2.sqrt() * ih) * pow_d::<D>(ih));
+                                }
+                            });
+                        }
+                    }
+                    *r = sum;
                 }
-                let mut sum = mass[i] * geo.self_weight(i);
-                match density_sum {
-                    DensitySum::Gather => geo.for_each_pair(i, |p| sum += mass[p.j] * p.w_i),
-                    DensitySum::Scatter => geo.for_each_pair(i, |p| sum += mass[p.j] * p.w_j),
-                }
-                *r = sum;
             });
         Ok(())
     }
@@ -261,30 +521,41 @@ where
             &mut thermo.sound_speed,
         )?;
         // Grad-h: Ω_i = −Σ_j q w'(q)/h^D / (D n_i), n_i = Σ_j W_ij + W(0,h_i) (number-density
-        // form, spec §3.1); 1 if the particle has no neighbours.
+        // form, spec §3.1); 1 if the particle has no neighbour within its own support. The
+        // common factor 1/h_i^D of both sums cancels and is left out.
         self.omega.resize(n, 1.0);
         if self.config.grad_h {
+            self.scratch.refresh_inv_h(sys.particles.h());
             let geo = PairGeometry::of(sys, &self.kernel);
-            let h = sys.particles.h();
+            let inv_h = &self.scratch.inv_h;
+            let kernel = &self.kernel;
+            let extent = kernel.extent();
+            let w0 = kernel.w(0.0);
             let n_real = sys.n_real;
             self.omega[..n_real]
-                .par_iter_mut()
+                .par_chunks_mut(BLOCK)
                 .enumerate()
-                .for_each(|(i, om)| {
-                    let hd = crate::engine::pow_d::<D>(h[i]);
-                    let mut nsum = geo.self_weight(i);
-                    let mut dsum = 0.0;
-                    let mut any = false;
-                    geo.for_each_pair(i, |p| {
-                        nsum += p.w_i;
-                        dsum += p.q_i * p.dwdq_i / hd;
-                        any = true;
-                    });
-                    *om = if any {
-                        (-dsum / (D as f64 * nsum)).max(1e-30)
-                    } else {
-                        1.0
-                    };
+                .for_each(|(b, chunk)| {
+                    for (k, om) in chunk.iter_mut().enumerate() {
+                        let i = b * BLOCK + k;
+                        let reach = extent * geo.h[i];
+                        let ih = inv_h[i];
+                        let mut nsum = w0;
+                        let mut dsum = 0.0;
+                        for_each_near(&geo, i, |_, _, r2| {
+                            if r2 < reach * reach {
+                                let q = r2.sqrt() * ih;
+                                let (w, dw) = kernel.w_dw(q);
+                                nsum += w;
+                                dsum += q * dw;
+                            }
+                        });
+                        *om = if dsum < 0.0 {
+                            (-dsum / (D as f64 * nsum)).max(1e-30)
+                        } else {
+                            1.0
+                        };
+                    }
                 });
             sys.ghosts.copy_scalar(n_real, &mut self.omega);
         } else {
@@ -323,12 +594,21 @@ where
         out: &mut Derivatives<D>,
     ) -> Result<(), HydroError> {
         let n_real = sys.n_real;
+        let n = sys.particles.len();
         if out.len() != n_real {
             *out = Derivatives::zeros(n_real);
         }
         self.promote_velocity_gradient(sys, thermo);
-        let geo = self.geometry(sys);
         let part = sys.particles;
+        let mut scratch = std::mem::take(&mut self.scratch);
+        scratch.refresh_inv_h(part.h());
+        self.omega.resize(n, 1.0);
+        scratch.refresh_p_coef(&thermo.pressure, &self.omega, part.rho());
+        let mut cache = std::mem::take(&mut self.cache);
+        cache.blocks.resize_with(n_real.div_ceil(BLOCK), Vec::new);
+        let this = &*self;
+        let geo = this.geometry(sys);
+        let f = this.inputs(sys, thermo, &scratch);
         let (mass, rho, vel, h, mat) = (
             part.mass(),
             part.rho(),
@@ -336,7 +616,9 @@ where
             part.h(),
             part.material(),
         );
-        let xsph = self.config.xsph;
+        let xsph = this.config.xsph;
+        let ideal = &this.ideal_h;
+        let two_d = 1usize << D;
         let zero = Acc::<D> {
             dv: Vector::<D>::zeros(),
             du: 0.0,
@@ -349,90 +631,75 @@ where
             xsph: Vector::<D>::zeros(),
             xsph_w: 0.0,
         };
-        let this = &*self;
-        let accs: Vec<Acc<D>> = (0..n_real)
+        out_blocks(out)
             .into_par_iter()
-            .map(|i| {
-                let mut acc = zero;
-                geo.for_each_pair(i, |p| {
-                    let j = p.j;
-                    let t = this.pair_delta(sys, thermo, i, p);
-                    acc.dv -= t.delta * mass[j];
-                    acc.du += mass[j] * t.coef_i * t.v_ij.dot(&p.grad_i);
-                    // Linearly corrected gradient pieces: A = −Σ m_j v_ij ⊗ ∇W_i,
-                    // M = −Σ m_j r_ij ⊗ ∇W_i (spec §3.1, continuity).
-                    acc.a -= (t.v_ij * p.grad_i.transpose()) * mass[j];
-                    acc.m -= (p.r_ij * p.grad_i.transpose()) * mass[j];
-                    if p.w_i > 0.0 {
-                        acc.n_nb += 1;
-                    }
-                    // Ideal-h moment, f_ij = 1 within a material, volume ratio across (§5.3).
-                    let f = if mat[i] == mat[j] {
-                        1.0
-                    } else {
-                        mass[j] * rho[i] / (mass[i] * rho[j])
-                    };
-                    acc.moment += f * p.dwdq_i.abs();
-                    acc.max_q = acc.max_q.max(t.q_i);
-                    acc.max_vij = acc.max_vij.max(t.v_ij.norm_squared());
-                    if xsph != 0.0 {
-                        let w = 0.5 * (mass[i] / rho[i] * p.w_i + mass[j] / rho[j] * p.w_j);
-                        acc.xsph += t.v_ij * w;
-                        acc.xsph_w += w;
-                    }
-                });
-                acc
-            })
-            .collect();
-        let ideal = &self.ideal_h;
-        out.dvdt
-            .par_iter_mut()
-            .zip(&accs)
-            .for_each(|(o, a)| *o = a.dv);
-        out.dudt
-            .par_iter_mut()
-            .zip(&accs)
-            .for_each(|(o, a)| *o = a.du);
-        let two_d = 1usize << D;
-        out.grad_v
-            .par_iter_mut()
-            .zip(out.drhodt.par_iter_mut())
+            .zip(cache.blocks.par_iter_mut())
             .enumerate()
-            .for_each(|(i, (g, dr))| {
-                let a = &accs[i];
-                let corrected = if a.n_nb > two_d && Dim::<D>::determinant(&a.m).abs() > 1e-10 {
-                    Dim::<D>::inverse(&a.m).map(|minv| a.a * minv)
-                } else {
-                    None
-                };
-                *g = corrected.unwrap_or(a.a / rho[i]);
-                *dr = -rho[i] * g.trace();
+            .for_each(|(b, (o, pairs))| {
+                pairs.clear();
+                for k in 0..o.dvdt.len() {
+                    let i = b * BLOCK + k;
+                    let mut acc = zero;
+                    for_each_near(&geo, i, |j, r_ij, r2| {
+                        let t = this.pair_terms(&f, i, j, r_ij, r2);
+                        pairs.push(t.s);
+                        let mj = mass[j];
+                        acc.dv -= r_ij * (mj * t.s);
+                        // du_i = Σ m_j (P_i/(Ω_i ρ_i²) + ½Π_i) v_ij·∇W_i (spec §3.1).
+                        acc.du += mj * t.coef_i * (t.g_i * t.v_ij.dot(r_ij));
+                        // Linearly corrected gradient pieces: A = −Σ m_j v_ij ⊗ ∇W_i,
+                        // M = −Σ m_j r_ij ⊗ ∇W_i (spec §3.1, continuity).
+                        let mg = mj * t.g_i;
+                        acc.a -= (t.v_ij * r_ij.transpose()) * mg;
+                        acc.m -= (r_ij * r_ij.transpose()) * mg;
+                        if t.w_i > 0.0 {
+                            acc.n_nb += 1;
+                        }
+                        // Ideal-h moment, f_ij = 1 within a material, volume ratio across (§5.3).
+                        let fm = if mat[i] == mat[j] {
+                            1.0
+                        } else {
+                            mj * rho[i] / (mass[i] * rho[j])
+                        };
+                        acc.moment += fm * t.dwdq_i.abs();
+                        acc.max_q = acc.max_q.max(t.q_i);
+                        acc.max_vij = acc.max_vij.max(t.v_ij.norm_squared());
+                        if xsph != 0.0 {
+                            let w = 0.5 * (mass[i] / rho[i] * t.w_i + mj / rho[j] * t.w_j);
+                            acc.xsph += t.v_ij * w;
+                            acc.xsph_w += w;
+                        }
+                    });
+                    o.dvdt[k] = acc.dv;
+                    o.dudt[k] = acc.du;
+                    let corrected =
+                        if acc.n_nb > two_d && Dim::<D>::determinant(&acc.m).abs() > 1e-10 {
+                            Dim::<D>::inverse(&acc.m).map(|minv| acc.a * minv)
+                        } else {
+                            None
+                        };
+                    let g = corrected.unwrap_or(acc.a / rho[i]);
+                    o.drhodt[k] = -rho[i] * g.trace();
+                    o.grad_v[k] = g;
+                    let z = match D {
+                        1 => acc.moment,
+                        2 => acc.moment.sqrt(),
+                        _ => acc.moment.cbrt(),
+                    };
+                    o.h_ideal[k] = ideal.relax(h[i], z);
+                    o.max_q[k] = acc.max_q;
+                    o.max_vij[k] = acc.max_vij.sqrt();
+                    o.dxdt[k] = if xsph != 0.0 {
+                        let self_w = mass[i] / rho[i] * geo.self_weight(i);
+                        vel[i] - acc.xsph * (xsph / (acc.xsph_w + self_w))
+                    } else {
+                        vel[i]
+                    };
+                }
             });
-        out.h_ideal.par_iter_mut().enumerate().for_each(|(i, hn)| {
-            let z = match D {
-                1 => accs[i].moment,
-                2 => accs[i].moment.sqrt(),
-                _ => accs[i].moment.cbrt(),
-            };
-            *hn = ideal.relax(h[i], z);
-        });
-        out.max_q
-            .par_iter_mut()
-            .zip(&accs)
-            .for_each(|(o, a)| *o = a.max_q);
-        out.max_vij
-            .par_iter_mut()
-            .zip(&accs)
-            .for_each(|(o, a)| *o = a.max_vij.sqrt());
-        out.dxdt.par_iter_mut().enumerate().for_each(|(i, o)| {
-            let a = &accs[i];
-            *o = if xsph != 0.0 {
-                let self_w = mass[i] / rho[i] * geo.self_weight(i);
-                vel[i] - a.xsph * (xsph / (a.xsph_w + self_w))
-            } else {
-                vel[i]
-            };
-        });
+        cache.shape = Some((n, n_real));
+        self.cache = cache;
+        self.scratch = scratch;
         self.grad_v_next.clone_from(&out.grad_v);
         crate::material::check_finite(part, sys.materials, "du/dt", &out.dudt)?;
         if let Some(i) = out
@@ -465,26 +732,51 @@ where
     ) {
         let geo = self.geometry(sys);
         let mass = sys.particles.mass();
-        out[..sys.n_real]
-            .par_iter_mut()
+        let n_real = sys.n_real;
+        let cached = self.cache.shape == Some((sys.particles.len(), n_real))
+            && self.cache.blocks.len() == n_real.div_ceil(BLOCK);
+        // Without the cache (after a restore, or after particles were added or removed)
+        // the pair scalars are recomputed with the evaluation's own function from the same
+        // state, which gives the same bits.
+        let recompute = || {
+            let mut fields = Fields::default();
+            fields.refresh_inv_h(sys.particles.h());
+            fields.refresh_p_coef(&thermo.pressure, &self.omega, sys.particles.rho());
+            fields
+        };
+        let fields = if cached { None } else { Some(recompute()) };
+        out[..n_real]
+            .par_chunks_mut(BLOCK)
             .enumerate()
-            .for_each(|(i, o)| {
-                let mut du = 0.0;
-                geo.for_each_pair(i, |p| {
-                    let j = p.j;
-                    let t = self.pair_delta(sys, thermo, i, p);
-                    // A_ij = −m_j Δ_ij: the acceleration of i due to j. The pair's work on i is
-                    // (v_j^½ − v_i^½)·A_ij; j's view of the same pair gives m_i/m_j times it, so
-                    // the shares w and 1 − w conserve m_i du_ij in total.
-                    let a_ij = t.delta * (-mass[j]);
-                    let du_ij = (v_half[j] - v_half[i]).dot(&a_ij);
-                    du += owen_weight(dudt0[i], dudt0[j], du_ij) * du_ij;
+            .for_each(|(b, chunk)| {
+                let i0 = b * BLOCK;
+                let slow = |chunk: &mut [f64], fields: &Fields| {
+                    let f = self.inputs(sys, thermo, fields);
+                    Self::compatible_block(&geo, mass, v_half, dudt0, i0, chunk, |i, j, r, r2| {
+                        self.pair_terms(&f, i, j, r, r2).s
+                    });
+                };
+                if let Some(fields) = &fields {
+                    slow(chunk, fields);
+                    return;
+                }
+                let pairs = &self.cache.blocks[b];
+                let mut k = 0;
+                Self::compatible_block(&geo, mass, v_half, dudt0, i0, chunk, |_, _, _, _| {
+                    let s = pairs.get(k).copied().unwrap_or(f64::NAN);
+                    k += 1;
+                    s
                 });
-                *o = du;
+                if k != pairs.len() {
+                    // The pairs within support changed since the evaluation (a broken
+                    // contract): recompute this block rather than use mismatched scalars.
+                    slow(chunk, &recompute());
+                }
             });
     }
 
     fn particles_changed(&mut self, keep: &[bool], added: usize) {
+        self.cache.clear();
         // The last evaluation's gradient (per real particle) becomes the viscosity's copy at
         // the next evaluation: keep the survivors' entries, zero for new particles.
         if self.grad_v_next.len() == keep.len() {
@@ -516,7 +808,8 @@ where
     fn save_state(&self) -> Vec<f64> {
         // Layout: [n_lag, n_next, n_balsara, lag tensors..., next tensors..., balsara...]
         // (tensors column-major). These are the fields the compatible passes after the last
-        // evaluation read and that cannot be recomputed from the particles.
+        // evaluation read and that cannot be recomputed from the particles. (The pair cache
+        // can: a restored run recomputes it, bitwise.)
         let mut out = vec![
             self.grad_v_lag.len() as f64,
             self.grad_v_next.len() as f64,
@@ -530,6 +823,7 @@ where
     }
 
     fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError> {
+        self.cache.clear();
         self.grad_v_lag.clear();
         self.grad_v_next.clear();
         self.balsara.clear();
@@ -568,6 +862,7 @@ where
         let n_per_h = self.config.smoothing.n_per_h;
         (0..sys.n_real)
             .into_par_iter()
+            .with_min_len(BLOCK)
             .map(|i| particle_dt_vote(i, part.h()[i] / n_per_h, thermo, part.rho()[i], derivs))
             .reduce(DtVote::unconstrained, DtVote::min)
             .scaled(cfl)

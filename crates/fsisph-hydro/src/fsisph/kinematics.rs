@@ -49,11 +49,12 @@ impl<const D: usize> KinAcc<D> {
         q_i: f64,
     ) {
         let mj = sys.particles.mass()[p.j];
-        self.add_weighted(sys, i, p, mj, v_ij, q_i, v_ij.norm());
+        self.add_weighted(sys, i, p, mj, v_ij, q_i, v_ij.norm(), None);
     }
 
     /// General form: A −= w δv ⊗ ∇W_i, M −= w r_ij ⊗ ∇W_i, plus the ideal-h moment and the
-    /// time-step diagnostics.
+    /// time-step diagnostics. `vol_ratio` overrides the volume ratio V_j/V_i = m_jρ_i/(m_iρ_j)
+    /// that weights other-material neighbours in the moment.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     pub fn add_weighted(
@@ -65,6 +66,7 @@ impl<const D: usize> KinAcc<D> {
         dv: &Vector<D>,
         q_i: f64,
         vij: f64,
+        vol_ratio: Option<f64>,
     ) {
         let part = sys.particles;
         let (mass, rho, mat) = (part.mass(), part.rho(), part.material());
@@ -78,7 +80,7 @@ impl<const D: usize> KinAcc<D> {
         let f = if mat[i] == mat[j] {
             1.0
         } else {
-            mass[j] * rho[i] / (mass[i] * rho[j])
+            vol_ratio.unwrap_or_else(|| mass[j] * rho[i] / (mass[i] * rho[j]))
         };
         self.moment += f * p.dwdq_i.abs();
         self.max_q = self.max_q.max(q_i);

@@ -733,7 +733,7 @@ where
                     }
                     let v_ij = vel[i] - vel[j];
                     acc.kin
-                        .add_weighted(sys, i, p, vol_j, &(dvi * 2.0), pa.q_i, v_ij.norm());
+                        .add_weighted(sys, i, p, vol_j, &(dvi * 2.0), pa.q_i, v_ij.norm(), None);
                     if strength && pa.same {
                         acc.a_loc -= (v_ij * p.grad_i.transpose()) * vol_j;
                         acc.m_loc -= (p.r_ij * p.grad_i.transpose()) * vol_j;

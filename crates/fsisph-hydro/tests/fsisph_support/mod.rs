@@ -315,3 +315,17 @@ pub fn run_noh(form: Form, n: usize, n_per_h: f64) -> f64 {
         .unwrap()
         .l1
 }
+
+/// The pressure the formulation itself works with, for the real particles: PSPH's smoothed
+/// P̄, the EOS pressure of the current state otherwise.
+pub fn formulation_pressure<const D: usize>(sim: &Sim<D>) -> Vec<f64>
+where
+    Dim<D>: Dimension<D>,
+    WendlandC4: sph_kernels::Kernel<D>,
+{
+    let n = sim.n_real();
+    match sim.formulation() {
+        AnyForm::Psph(f) if f.smoothed_pressure().len() >= n => f.smoothed_pressure()[..n].to_vec(),
+        _ => sim.output_thermo().unwrap().pressure,
+    }
+}
