@@ -126,6 +126,19 @@ fn simulation_failure_exits_1_and_says_where_the_state_is() {
         err.contains("simulation failed") && err.contains("checkpoint.bin"),
         "{err}"
     );
+    // The saved state can be drawn.
+    let png = out.join("ck.png");
+    let ck = out.join("checkpoint.bin");
+    let o = fsisph(&[
+        "render",
+        ck.to_str().unwrap(),
+        "--field",
+        "rho",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
     std::fs::remove_dir_all(&out).unwrap();
 }
 

@@ -104,12 +104,11 @@ fn one_and_two_threads_give_bitwise_identical_states() {
     let _ = (std::fs::remove_dir_all(&a), std::fs::remove_dir_all(&b));
 }
 
-#[test]
-fn stop_then_resume_is_bitwise_identical_to_an_uninterrupted_run() {
-    let full = out_dir("full");
-    let rep = finished(run(&scene("sod.toml", &SMALL_SOD), opts(&full, 2)));
+fn stop_and_resume(tag: &str, sets: &[&str]) {
+    let full = out_dir(&format!("full-{tag}"));
+    let rep = finished(run(&scene("sod.toml", sets), opts(&full, 2)));
 
-    let part = out_dir("part");
+    let part = out_dir(&format!("part-{tag}"));
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     let o = RunOptions {
@@ -123,7 +122,7 @@ fn stop_then_resume_is_bitwise_identical_to_an_uninterrupted_run() {
         })),
         stop: Some(stop),
     };
-    let ck = match run(&scene("sod.toml", &SMALL_SOD), o).unwrap() {
+    let ck = match run(&scene("sod.toml", sets), o).unwrap() {
         RunOutcome::Stopped {
             checkpoint,
             time,
@@ -137,7 +136,10 @@ fn stop_then_resume_is_bitwise_identical_to_an_uninterrupted_run() {
     assert!(!part.join("final.csv").exists());
     // The checkpoint carries the scene and its overrides.
     let any = AnyCheckpoint::read(&ck).unwrap();
-    assert_eq!(any.source().overrides, SMALL_SOD.map(String::from).to_vec());
+    assert_eq!(
+        any.source().overrides,
+        sets.iter().map(|s| s.to_string()).collect::<Vec<_>>()
+    );
     let resumed = finished(resume(
         &ck,
         RunOptions {
@@ -164,6 +166,18 @@ fn stop_then_resume_is_bitwise_identical_to_an_uninterrupted_run() {
         std::fs::remove_dir_all(&full),
         std::fs::remove_dir_all(&part),
     );
+}
+
+#[test]
+fn stop_then_resume_is_bitwise_identical_to_an_uninterrupted_run() {
+    stop_and_resume("rk2", &SMALL_SOD);
+}
+
+#[test]
+fn stop_then_resume_is_bitwise_identical_with_leapfrog() {
+    let mut sets = SMALL_SOD.to_vec();
+    sets.push("integrator.kind=\"leapfrog-kdk\"");
+    stop_and_resume("kdk", &sets);
 }
 
 #[test]

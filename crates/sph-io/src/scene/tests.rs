@@ -181,3 +181,32 @@ fn locate_finds_headers_and_array_indices() {
     let x = text.find("x =").unwrap();
     assert_eq!(locate(text, x, x + 1), (2, "a.x".to_string()));
 }
+
+mod props {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        /// An override `regions.i.rho=v` reaches exactly region i with exactly the bits of v
+        /// (TOML float syntax from Rust's shortest round-trip `{:?}`), and nothing else.
+        #[test]
+        fn override_round_trips_bitwise(i in 0usize..2, v in prop::num::f64::NORMAL) {
+            let set = format!("regions.{i}.rho={v:?}");
+            let s = SceneSource::new("t.toml", BASE, vec![set]).parse_unvalidated().unwrap();
+            prop_assert_eq!(s.regions[i].rho.to_bits(), v.to_bits());
+            let other = if i == 0 { 0.125 } else { 1.0 };
+            prop_assert_eq!(s.regions[1 - i].rho, other);
+        }
+
+        /// Any index past the end is an error naming the path, never a panic.
+        #[test]
+        fn out_of_range_index_is_an_error(i in 2usize..1000) {
+            let set = format!("regions.{i}.rho=1.0");
+            let e = SceneSource::new("t.toml", BASE, vec![set]).parse().unwrap_err().to_string();
+            let expected = format!("unknown path `regions.{i}.rho`");
+            prop_assert!(e.contains(&expected), "{}", e);
+        }
+    }
+}
