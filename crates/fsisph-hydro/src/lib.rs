@@ -9,6 +9,21 @@
 //! ∇W_i (with h_i) and ∇W_j (with h_j) are gradients with respect to r_i, pointing from i
 //! towards j.
 //!
+//! Also pressure–energy SPH ([`Psph`], gamma-law materials only) and FSISPH ([`Fsisph`], paper
+//! §III) with its options in [`FsisphConfig`] and the presets `fsisph-paper` /
+//! `fsisph-hllc` ([`FsisphConfig::preset`]); the interface model is behind the
+//! [`InterfaceState`] and [`InterfaceCondition`] traits (docs/fsisph.md, docs/psph.md).
+//!
+//! ```
+//! use fsisph_hydro::{AnyViscosity, Formulation, Fsisph, FsisphConfig, MonaghanGingold};
+//! use sph_kernels::WendlandC4;
+//! let cfg = FsisphConfig::preset("fsisph-hllc").unwrap();
+//! let q = AnyViscosity::MonaghanGingold(MonaghanGingold::default());
+//! let f = Fsisph::<2, _, _>::new(WendlandC4, q, cfg).unwrap();
+//! assert_eq!(f.name(), "fsisph");
+//! assert!(FsisphConfig::preset("fsisph-unknown").is_err());
+//! ```
+//!
 //! ```
 //! use fsisph_hydro::{ClassicSph, Formulation, LimitedMonaghanGingold, MonaghanGingold, SphConfig};
 //! use sph_kernels::WendlandC4;

@@ -25,19 +25,11 @@ use sph_core::{Dim, Dimension, Tensor, Vector};
 use sph_kernels::Kernel;
 
 /// Options of PSPH.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PsphConfig {
     /// Smoothing-length update settings (n_perh also sets the time-step length scale).
     pub smoothing: SmoothingConfig,
-}
-
-impl Default for PsphConfig {
-    fn default() -> Self {
-        Self {
-            smoothing: SmoothingConfig::default(),
-        }
-    }
 }
 
 /// PSPH over kernel `K` and viscosity `Q`.

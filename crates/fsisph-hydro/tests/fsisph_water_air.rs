@@ -3,6 +3,8 @@
 //! x ∈ [−0.5, 0.5], interface at 0.2, 1000 + 60 nodes, t = 240 µs, against the exact
 //! two-material Riemann solution (sph_analysis::riemann with per-side stiffened gas).
 
+#![allow(clippy::needless_range_loop)]
+
 mod fsisph_support;
 use fsisph_hydro::{DensityUpdate, HydroError};
 use fsisph_support::*;

@@ -38,20 +38,6 @@ impl<const D: usize> Default for KinAcc<D> {
 }
 
 impl<const D: usize> KinAcc<D> {
-    /// Classic mass-weighted pieces (spec §3.1, continuity): w_j = m_j, δv = v_ij.
-    #[inline(always)]
-    pub fn add(
-        &mut self,
-        sys: &HydroSystem<'_, D>,
-        i: usize,
-        p: &Pair<D>,
-        v_ij: &Vector<D>,
-        q_i: f64,
-    ) {
-        let mj = sys.particles.mass()[p.j];
-        self.add_weighted(sys, i, p, mj, v_ij, q_i, v_ij.norm(), None);
-    }
-
     /// General form: A −= w δv ⊗ ∇W_i, M −= w r_ij ⊗ ∇W_i, plus the ideal-h moment and the
     /// time-step diagnostics. `vol_ratio` overrides the volume ratio V_j/V_i = m_jρ_i/(m_iρ_j)
     /// that weights other-material neighbours in the moment.

@@ -49,7 +49,9 @@ pub fn viscosity(n_per_h: f64) -> AnyViscosity {
     ))
 }
 
-/// One of the formulations, run-time selected (a test-side enum so every scene is written once).
+/// One of the formulations, run-time selected (a test-side enum so every scene is written once;
+/// its size does not matter: one per simulation).
+#[allow(clippy::large_enum_variant)]
 pub enum AnyForm<const D: usize> {
     Sph(ClassicSph<D, WendlandC4, AnyViscosity>),
     Psph(Psph<D, WendlandC4, AnyViscosity>),
