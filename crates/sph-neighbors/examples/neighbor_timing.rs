@@ -26,6 +26,20 @@ fn peak_rss_mib() -> f64 {
         .map_or(f64::NAN, |kb| kb / 1024.0)
 }
 
+/// CPU seconds (user + system, all threads) used by this process so far, from /proc (10 ms
+/// ticks). On a shared machine the CPU time of a build is a steadier figure than its wall time.
+fn cpu_seconds() -> f64 {
+    std::fs::read_to_string("/proc/self/stat")
+        .ok()
+        .and_then(|s| {
+            // Fields after the parenthesised command name; utime and stime are fields 14, 15.
+            let rest = s.rsplit_once(')')?.1;
+            let f: Vec<&str> = rest.split_whitespace().collect();
+            Some((f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?) / 100.0)
+        })
+        .unwrap_or(f64::NAN)
+}
+
 fn run<const D: usize>(n: usize, dist: &str, search: &str, reps: usize, fill: FillStrategy)
 where
     Dim<D>: Dimension<D>,
@@ -52,14 +66,17 @@ where
         _ => Box::new(CellList { fill }),
     };
     let mut times = Vec::new();
+    let mut cpu = Vec::new();
     let mut list = NeighborList::new();
     for _ in 0..reps {
         // A fresh table each time: the figure includes allocating and faulting in the table.
         // The previous one is freed first so that peak RSS reflects a single table.
         drop(std::mem::take(&mut list));
+        let c = cpu_seconds();
         let t = Instant::now();
         list = s.build(&pos, &radii, &domain).expect("valid cloud");
         times.push(t.elapsed().as_secs_f64());
+        cpu.push(cpu_seconds() - c);
     }
     let mut reuse = Vec::new();
     for _ in 0..reps.min(3) {
@@ -68,18 +85,33 @@ where
             .expect("valid cloud");
         reuse.push(t.elapsed().as_secs_f64());
     }
+    // The simulation sorts rows after every build: time that on the table as built, then the
+    // (cheap) call on an already sorted table.
+    let mut sorted = list.clone();
+    let t = Instant::now();
+    sorted.sort_rows();
+    let t_sort = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    sorted.sort_rows();
+    let t_sort_again = t.elapsed().as_secs_f64();
+    drop(sorted);
     times.sort_by(f64::total_cmp);
+    cpu.sort_by(f64::total_cmp);
     reuse.sort_by(f64::total_cmp);
     let best = times[0];
     let pairs = list.total_pairs();
     println!(
-        "D={D} N={n} {dist} {} fill={fill:?} threads={} | best {:.4} s median {:.4} s reuse-best {:.4} s | \
+        "D={D} N={n} {dist} {} fill={fill:?} threads={} | best {:.4} s median {:.4} s reuse-best {:.4} s | cpu-best {:.2} s | \
+         sort_rows {:.4} s (again {:.4} s) | \
          morton {:.4} s | mean row {:.1} max row {} | {:.3e} pairs/s {:.2} ns/pair | table {:.1} MiB ({:.2} B/pair) | peak RSS {:.0} MiB",
         s.name(),
         rayon::current_num_threads(),
         best,
         times[times.len() / 2],
         reuse[0],
+        cpu[0],
+        t_sort,
+        t_sort_again,
         t_morton,
         list.mean_row_len(),
         list.max_row_len(),

@@ -57,10 +57,25 @@ pub struct CellList {
 enum AxisMode {
     /// Open: neighbouring cells outside the grid do not exist.
     Open,
-    /// Periodic with n ≥ 3 cells: wrap by index, shift by the box length.
+    /// Periodic with n ≥ 2k + 1 cells (k the reach): wrap by index, shift by the box length.
     Wrap(f64),
     /// Periodic with a single cell: test every candidate with the minimum image.
     MinImage,
+}
+
+/// Stencil reach k wanted along each axis: cells of side ≥ R_max / k, so a (2k + 1)^D block of
+/// cells covers every pair. Finer cells cut the candidate volume ((2k + 1) w)^D: in 3-D from
+/// 27 R³ (k = 1) to 15.6 R³ (k = 2) or 12.7 R³ before culling (k = 3), against the 4.19 R³ of
+/// the ball. But the runs of consecutive cells get shorter (in 3-D at ~60 neighbours, 25 runs
+/// of ~9 candidates instead of 9 runs of ~43) and the per-run cost outweighs the saved
+/// distance tests: measured at 1e6 (docs/performance.md), k = 2 costs 1.4–1.5 CPU-s against
+/// 1.0 for k = 1 in 3-D, and k = 1, 2 are even in 2-D (k = 3 is slower). In 1-D the stencil
+/// is a single run whatever k, so there the finer cells are a plain gain.
+const fn wanted_reach(d: usize) -> usize {
+    match d {
+        1 => 2,
+        _ => 1,
+    }
 }
 
 /// The grid geometry, fixed before particles are binned.
@@ -70,7 +85,13 @@ struct Grid<const D: usize> {
     stride: [usize; D],
     origin: [f64; D],
     inv_w: [f64; D],
+    /// Cell side along each axis.
+    w: [f64; D],
+    /// Stencil half-width in cells along each axis (0 on a single-cell periodic axis).
+    reach: [usize; D],
     mode: [AxisMode; D],
+    /// Largest support radius: stencil cells farther than this from the home cell are culled.
+    r_max: f64,
 }
 
 impl<const D: usize> Grid<D> {
@@ -92,30 +113,52 @@ impl<const D: usize> Grid<D> {
             }
         }
         let max_cells = MAX_CELLS_PER_PARTICLE * pos.len() + 64;
-        let mut w_min = r_max * (1.0 + CELL_MARGIN);
+        // Cells of side ≥ R_max (1 + margin) / k along an axis with reach k: any pair closer
+        // than R_max is then at most k cells apart along every axis.
+        let r_cell = r_max * (1.0 + CELL_MARGIN);
+        let mut scale = 1.0;
         loop {
             let mut grid = Self {
                 n: [1; D],
                 stride: [1; D],
                 origin: lo,
                 inv_w: [0.0; D],
+                w: [0.0; D],
+                reach: [0; D],
                 mode: [AxisMode::Open; D],
+                r_max,
             };
             let mut total = 1usize;
             for a in 0..D {
-                let cells = (ext[a] / w_min).floor();
-                let mut n = if cells.is_finite() && cells >= 1.0 {
-                    cells.min(1e15) as usize
-                } else {
-                    1
+                let count = |w_min: f64| {
+                    let cells = (ext[a] / w_min).floor();
+                    if cells.is_finite() && cells >= 1.0 {
+                        cells.min(1e15) as usize
+                    } else {
+                        1
+                    }
                 };
+                let mut k = wanted_reach(D);
+                let mut w_min = r_cell * scale / k as f64;
+                let mut n = count(w_min);
                 if domain.periodic[a] {
+                    // A wrapped stencil of 2k + 1 cells must not meet itself: fewer reach
+                    // first, then a single cell with the minimum image.
+                    while k > 1 && n < 2 * k + 1 {
+                        k -= 1;
+                        w_min = r_cell * scale / k as f64;
+                        n = count(w_min);
+                    }
                     if n < 3 {
                         n = 1;
+                        k = 0;
                         grid.mode[a] = AxisMode::MinImage;
                     } else {
                         grid.mode[a] = AxisMode::Wrap(ext[a]);
                     }
+                } else if n == 1 {
+                    // One open cell holds everything; no neighbour cells exist.
+                    k = 0;
                 }
                 let w = if n == 1 {
                     ext[a].max(w_min)
@@ -123,7 +166,9 @@ impl<const D: usize> Grid<D> {
                     ext[a] / n as f64
                 };
                 grid.n[a] = n;
+                grid.w[a] = w;
                 grid.inv_w[a] = 1.0 / w;
+                grid.reach[a] = k;
                 total = total.saturating_mul(n);
             }
             if total <= max_cells {
@@ -135,7 +180,7 @@ impl<const D: usize> Grid<D> {
                 }
                 return grid;
             }
-            w_min *= (total as f64 / max_cells as f64).powf(1.0 / D as f64) * 1.01;
+            scale *= (total as f64 / max_cells as f64).powf(1.0 / D as f64) * 1.01;
         }
     }
 
@@ -166,6 +211,30 @@ impl<const D: usize> Grid<D> {
         }
         k
     }
+
+    /// True if a stencil cell at these offsets may hold a neighbour: the smallest distance
+    /// between two points of cells |o_a| apart is Σ ((|o_a| − 1)⁺ w_a)². The gap is shrunk by
+    /// the cell margin so that round-off in the binning can never cull a true neighbour.
+    #[inline]
+    fn reachable(&self, off: &[i64; D]) -> bool {
+        let mut g2 = 0.0;
+        for a in 0..D {
+            let gap = (off[a].unsigned_abs().saturating_sub(1)) as f64 * self.w[a];
+            g2 += gap * gap;
+        }
+        g2 * (1.0 - 4.0 * CELL_MARGIN) < self.r_max * self.r_max
+    }
+
+    /// True if the full stencil of cell `c` lies inside the grid without wrapping, so the
+    /// precomputed [`Template`] applies.
+    #[inline]
+    fn interior(&self, c: &[usize; D]) -> bool {
+        (0..D).all(|a| {
+            self.mode[a] != AxisMode::MinImage
+                && c[a] >= self.reach[a]
+                && c[a] + self.reach[a] < self.n[a]
+        })
+    }
 }
 
 /// A run of consecutive cells of a particle's stencil (same image shift), so that their
@@ -182,20 +251,41 @@ struct StencilCell<const D: usize> {
     min_image: bool,
 }
 
-/// Enumerate the stencil of cell `c` in lexicographic offset order (axis 0 slowest).
+/// The stencil of an interior cell as runs relative to the home cell: run r covers cells
+/// `home + first[r] .. home + first[r] + len[r]` (linear index, no wrap, no shift). Built once
+/// per grid by [`stencil`] on a virtual interior cell, so interior and boundary cells list
+/// their candidates in the same order.
+struct Template {
+    first: Vec<isize>,
+    len: Vec<usize>,
+}
+
+impl Template {
+    fn new<const D: usize>(grid: &Grid<D>) -> Option<Self> {
+        if (0..D).any(|a| grid.mode[a] == AxisMode::MinImage || grid.n[a] < 2 * grid.reach[a] + 1) {
+            return None;
+        }
+        let c: [usize; D] = std::array::from_fn(|a| grid.reach[a]);
+        let home = grid.linear(&c) as isize;
+        let mut st = Vec::new();
+        stencil(grid, &c, &mut st);
+        Some(Self {
+            first: st.iter().map(|s| s.cell as isize - home).collect(),
+            len: st.iter().map(|s| s.cell_end - s.cell).collect(),
+        })
+    }
+}
+
+/// Enumerate the stencil of cell `c` in lexicographic offset order (axis 0 slowest), offsets
+/// −k..=k per axis, culled by [`Grid::reachable`].
 fn stencil<const D: usize>(grid: &Grid<D>, c: &[usize; D], out: &mut Vec<StencilCell<D>>) {
     out.clear();
-    let mut off = [-1i64; D];
-    for a in 0..D {
-        if grid.mode[a] == AxisMode::MinImage {
-            off[a] = 0;
-        }
-    }
+    let mut off: [i64; D] = std::array::from_fn(|a| -(grid.reach[a] as i64));
     'outer: loop {
         let mut cell = 0usize;
         let mut shift = [0.0; D];
         let mut min_image = false;
-        let mut valid = true;
+        let mut valid = grid.reachable(&off);
         for a in 0..D {
             let n = grid.n[a] as i64;
             let t = c[a] as i64 + off[a];
@@ -229,7 +319,7 @@ fn stencil<const D: usize>(grid: &Grid<D>, c: &[usize; D], out: &mut Vec<Stencil
             }
         }
         if valid {
-            // The last axis runs fastest, so without a wrap the three cells along it are
+            // The last axis runs fastest, so without a wrap the cells along it are
             // consecutive in the linear index: merge them into one slot range.
             match out.last_mut() {
                 Some(prev)
@@ -254,20 +344,12 @@ fn stencil<const D: usize>(grid: &Grid<D>, c: &[usize; D], out: &mut Vec<Stencil
                 break 'outer;
             }
             a -= 1;
-            let top = if grid.mode[a] == AxisMode::MinImage {
-                0
-            } else {
-                1
-            };
-            if off[a] < top {
+            let k = grid.reach[a] as i64;
+            if off[a] < k {
                 off[a] += 1;
                 break;
             }
-            off[a] = if grid.mode[a] == AxisMode::MinImage {
-                0
-            } else {
-                -1
-            };
+            off[a] = -k;
         }
     }
 }
@@ -328,27 +410,37 @@ struct Run<'a, const D: usize> {
     idx: &'a [u32],
 }
 
-/// Candidates per block of the two-stage scan below.
+/// Candidates per block of the two-stage scan below (a power of two, see the compaction).
 const BLOCK: usize = 64;
 
-/// Append the hits among `run` to `buf` (in slot order), r_ij = (x_i − x_j) + shift.
+/// Per-chunk scratch of the scan, kept across rows so that no call initialises it.
+struct Scratch {
+    /// Hit flags of one block, 0 or 1.
+    hit: [u64; BLOCK],
+    /// Compacted hits of one block.
+    tmp: [u32; BLOCK],
+}
+
+/// Write the hits among `run` to `out[cur..]` (in slot order) and return the new cursor;
+/// r_ij = (x_i − x_j) + shift. `out[cur..]` must have room for every candidate of the run.
 ///
 /// Two stages per block of candidates: first the hit flags (a straight-line loop over
 /// structure-of-arrays data that the compiler can vectorise), then a branch-free compaction
 /// (write every candidate, advance only on a hit: the hit pattern is unpredictable, a branch
-/// would mispredict on about one candidate in seven).
+/// would mispredict on about one candidate in four). Writing into a row sized once for all
+/// candidates avoids a growth check and a copy per run, which dominate for short runs.
 #[inline]
-fn scan_shifted<const D: usize>(
+fn scan<const D: usize, const SHIFT: bool>(
     pi: &[f64; D],
     shift: &[f64; D],
     ri2: f64,
-    me: u32,
     run: &Run<'_, D>,
-    buf: &mut Vec<u32>,
-) {
+    scratch: &mut Scratch,
+    out: &mut [u32],
+    mut cur: usize,
+) -> usize {
+    let Scratch { hit, tmp } = scratch;
     let n = run.idx.len();
-    let mut hit = [false; BLOCK];
-    let mut tmp = [0u32; BLOCK];
     let mut start = 0;
     while start < n {
         let len = (n - start).min(BLOCK);
@@ -357,38 +449,50 @@ fn scan_shifted<const D: usize>(
         for (k, (h, &rj2)) in hit[..len].iter_mut().zip(r2).enumerate() {
             let mut d2 = 0.0;
             for a in 0..D {
-                let d = (pi[a] - xs[a][k]) + shift[a];
+                // Same operations as `Domain::displacement`: (x_i − x_j), then ± L.
+                let d = if SHIFT {
+                    (pi[a] - xs[a][k]) + shift[a]
+                } else {
+                    pi[a] - xs[a][k]
+                };
                 d2 += d * d;
             }
             // |r_ij| < max(R_i, R_j), as max(R_i², R_j²) without the max.
-            *h = (d2 < ri2) | (d2 < rj2);
+            // Stored as a full-width integer: a 0/1 per lane without packing to bytes.
+            *h = ((d2 < ri2) | (d2 < rj2)) as u64;
         }
+        // Compact into a block-sized buffer: `cnt & (BLOCK − 1)` == cnt (cnt < len ≤ BLOCK)
+        // lets the compiler drop the bounds check from the serial loop.
         let mut cnt = 0;
         for (&h, &j) in hit[..len].iter().zip(&run.idx[start..start + len]) {
-            tmp[cnt] = j;
-            cnt += (h & (j != me)) as usize;
+            tmp[cnt & (BLOCK - 1)] = j;
+            cnt += h as usize;
         }
-        buf.extend_from_slice(&tmp[..cnt]);
+        out[cur..cur + cnt].copy_from_slice(&tmp[..cnt]);
+        cur += cnt;
         start += len;
     }
+    cur
 }
 
-/// As [`scan_shifted`], with the minimum image for every candidate (an axis has one cell).
+/// As [`scan`], with the minimum image for every candidate (an axis has one cell).
 fn scan_min_image<const D: usize>(
     domain: &Domain<D>,
     pi: &Vector<D>,
     ri2: f64,
-    me: u32,
     run: &Run<'_, D>,
-    buf: &mut Vec<u32>,
-) {
+    out: &mut [u32],
+    mut cur: usize,
+) -> usize {
     for (k, (&rj2, &j)) in run.r2.iter().zip(run.idx).enumerate() {
         let pj = Vector::<D>::from_fn(|a, _| run.xs[a][k]);
         let d2 = norm2(&domain.displacement(pi, &pj));
-        if (d2 < ri2 || d2 < rj2) && j != me {
-            buf.push(j);
+        if d2 < ri2 || d2 < rj2 {
+            out[cur] = j;
+            cur += 1;
         }
     }
+    cur
 }
 
 impl<const D: usize> NeighborSearch<D> for CellList
@@ -405,39 +509,86 @@ where
         domain.validate(pos, Some((radii, 0.0)))?;
         let b = bin(pos, radii, domain);
         let b = &b;
+        let tpl = Template::new(&b.grid);
+        let tpl = tpl.as_ref();
         let make_row = || {
-            // Per-chunk cache: consecutive particles in the same cell (the common case with
-            // cell-ordered memory) share the stencil. The stencil is a function of the cell, so
-            // the cache cannot change a row.
+            // Per-chunk cache for boundary cells: consecutive particles in the same cell (the
+            // common case with cell-ordered memory) share the stencil. The stencil is a
+            // function of the cell, so the cache cannot change a row.
             let mut st: Vec<StencilCell<D>> = Vec::with_capacity(27);
             let mut cached: Option<[usize; D]> = None;
+            let mut scratch = Scratch {
+                hit: [0; BLOCK],
+                tmp: [0; BLOCK],
+            };
             move |i: usize, buf: &mut Vec<u32>| {
                 let pi = pos[i];
                 let c = b.grid.coords(&pi);
-                if cached != Some(c) {
-                    stencil(&b.grid, &c, &mut st);
-                    cached = Some(c);
-                }
                 let ri2 = radii[i] * radii[i];
                 let me = i as u32;
                 let pa: [f64; D] = std::array::from_fn(|a| pi[a]);
-                for s in &st {
-                    let (lo, hi) = (b.start[s.cell], b.start[s.cell_end]);
-                    let xs: [&[f64]; D] = std::array::from_fn(|a| &b.x[a][lo..hi]);
-                    let run = Run {
-                        xs,
-                        r2: &b.r2[lo..hi],
-                        idx: &b.idx[lo..hi],
-                    };
-                    if s.min_image {
-                        scan_min_image(domain, &pi, ri2, me, &run, buf);
-                    } else {
-                        scan_shifted(&pa, &s.shift, ri2, me, &run, buf);
+                let before = buf.len();
+                let run = |lo: usize, hi: usize| Run {
+                    xs: std::array::from_fn(|a| &b.x[a][lo..hi]),
+                    r2: &b.r2[lo..hi],
+                    idx: &b.idx[lo..hi],
+                };
+                let cur = match tpl {
+                    // Interior cell: runs at fixed offsets from the home cell, no shifts.
+                    Some(t) if b.grid.interior(&c) => {
+                        let home = b.grid.linear(&c) as isize;
+                        let cells = t.first.iter().zip(&t.len).map(|(&f, &l)| {
+                            let c0 = (home + f) as usize;
+                            (b.start[c0], b.start[c0 + l])
+                        });
+                        let total: usize = cells.clone().map(|(lo, hi)| hi - lo).sum();
+                        buf.resize(before + total, 0);
+                        let row = &mut buf[before..];
+                        let mut cur = 0;
+                        for (lo, hi) in cells {
+                            let r = run(lo, hi);
+                            cur = scan::<D, false>(&pa, &[0.0; D], ri2, &r, &mut scratch, row, cur);
+                        }
+                        cur
                     }
+                    _ => {
+                        if cached != Some(c) {
+                            stencil(&b.grid, &c, &mut st);
+                            cached = Some(c);
+                        }
+                        let total: usize = st
+                            .iter()
+                            .map(|s| b.start[s.cell_end] - b.start[s.cell])
+                            .sum();
+                        buf.resize(before + total, 0);
+                        let row = &mut buf[before..];
+                        let mut cur = 0;
+                        for s in &st {
+                            let r = run(b.start[s.cell], b.start[s.cell_end]);
+                            cur = if s.min_image {
+                                scan_min_image(domain, &pi, ri2, &r, row, cur)
+                            } else {
+                                scan::<D, true>(&pa, &s.shift, ri2, &r, &mut scratch, row, cur)
+                            };
+                        }
+                        cur
+                    }
+                };
+                buf.truncate(before + cur);
+                // The scans keep i itself (d = 0 < R_i), which sits in exactly one stencil
+                // cell (the stencil cells are distinct): drop it here rather than test j ≠ i
+                // for every candidate.
+                if let Some(p) = buf[before..].iter().position(|&j| j == me) {
+                    buf.swap_remove(before + p);
                 }
+                // Ascending rows, sorted while the row is in L1: the simulation needs sorted
+                // rows after every build, and a separate pass over the whole table costs about
+                // twice as much (docs/performance.md). `sort_rows` is then a no-op.
+                buf[before..].sort_unstable();
             }
         };
         assemble(pos.len(), self.fill, out, make_row);
+        out.sorted = true;
         Ok(())
     }
 

@@ -135,6 +135,7 @@ where
         let transpose = NeighborList {
             offsets: t_off,
             neighbors: t_nb,
+            sorted: true,
         };
 
         // Union of two ascending rows, without duplicates.
@@ -162,6 +163,8 @@ where
             buf.extend_from_slice(&b[y..]);
         };
         assemble(n, self.fill, out, || union_row);
+        // The union of two ascending rows is ascending.
+        out.sorted = true;
         Ok(())
     }
 

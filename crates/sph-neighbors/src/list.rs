@@ -8,17 +8,32 @@ use rayon::prelude::*;
 /// row's order is deterministic: it depends on positions, radii and domain only, never on the
 /// number of threads. Which order is documented by each [`crate::NeighborSearch`]
 /// implementation; [`NeighborList::sort_rows`] brings any table to ascending order.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone)]
 pub struct NeighborList {
     pub(crate) offsets: Vec<usize>,
     pub(crate) neighbors: Vec<u32>,
+    /// Every row is known to be ascending (set by the searches that emit sorted rows), so
+    /// [`NeighborList::sort_rows`] has nothing to do. Only this crate writes the rows, so the
+    /// flag cannot go stale.
+    pub(crate) sorted: bool,
 }
+
+/// Equality of the stored rows; whether the rows are known to be sorted is a cache, not part
+/// of the value.
+impl PartialEq for NeighborList {
+    fn eq(&self, other: &Self) -> bool {
+        self.offsets == other.offsets && self.neighbors == other.neighbors
+    }
+}
+
+impl Eq for NeighborList {}
 
 impl Default for NeighborList {
     fn default() -> Self {
         Self {
             offsets: vec![0],
             neighbors: Vec::new(),
+            sorted: true,
         }
     }
 }
@@ -87,9 +102,23 @@ impl NeighborList {
             + self.offsets.len() * std::mem::size_of::<usize>()
     }
 
+    /// True if every row is ascending. The cell list and the k-d tree both build ascending
+    /// rows, so this is a check, not a sort.
+    pub fn rows_sorted(&self) -> bool {
+        self.sorted
+            || self
+                .offsets
+                .par_windows(2)
+                .all(|w| self.neighbors[w[0]..w[1]].windows(2).all(|p| p[0] < p[1]))
+    }
+
     /// Sort every row by ascending neighbour index (in parallel; the result does not depend on
-    /// the thread count because each row is sorted independently).
+    /// the thread count because each row is sorted independently). A no-op (O(1)) for tables
+    /// whose search already emitted ascending rows, which both searches of this crate do.
     pub fn sort_rows(&mut self) {
+        if self.sorted {
+            return;
+        }
         let mut rows: Vec<&mut [u32]> = Vec::with_capacity(self.len());
         let mut rest: &mut [u32] = &mut self.neighbors;
         for w in self.offsets.windows(2) {
@@ -98,6 +127,7 @@ impl NeighborList {
             rest = tail;
         }
         rows.into_par_iter().for_each(|r| r.sort_unstable());
+        self.sorted = true;
     }
 }
 
@@ -134,6 +164,8 @@ where
     let range = |c: usize| c * CHUNK..((c + 1) * CHUNK).min(n);
     out.offsets.clear();
     out.offsets.resize(n + 1, 0);
+    // The caller sets the flag again if its rows are ascending.
+    out.sorted = false;
     match strategy {
         FillStrategy::Buffered => {
             let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..nchunks)
@@ -141,12 +173,19 @@ where
                 .map(|c| {
                     let r = range(c);
                     let mut row_fn = make_row();
-                    let mut lens = Vec::with_capacity(r.len());
+                    let len = r.len();
+                    let mut lens = Vec::with_capacity(len);
                     let mut data = Vec::new();
-                    for i in r {
+                    for (k, i) in r.enumerate() {
                         let before = data.len();
                         row_fn(i, &mut data);
                         lens.push((data.len() - before) as u32);
+                        if k == 31 {
+                            // Size the buffer once from the first rows instead of growing it
+                            // by doubling (each growth copies the buffer). Capacity only: the
+                            // contents do not depend on it.
+                            data.reserve((data.len() * len / 32) * 9 / 8);
+                        }
                     }
                     (lens, data)
                 })
@@ -160,7 +199,8 @@ where
                     k += 1;
                 }
             }
-            out.neighbors.clear();
+            // No clear(): every entry below is overwritten by the copy, so a reused table only
+            // zero-fills what it grows by.
             out.neighbors.resize(acc, 0);
             let mut dst: Vec<&mut [u32]> = Vec::with_capacity(nchunks);
             let mut rest: &mut [u32] = &mut out.neighbors;
@@ -195,7 +235,7 @@ where
                 acc += c as usize;
                 out.offsets[i + 1] = acc;
             }
-            out.neighbors.clear();
+            // Every entry is overwritten below: keep the old contents instead of zeroing them.
             out.neighbors.resize(acc, 0);
             let mut dst: Vec<&mut [u32]> = Vec::with_capacity(nchunks);
             let mut rest: &mut [u32] = &mut out.neighbors;
@@ -218,5 +258,40 @@ where
                 }
             });
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A table whose rows are not known to be sorted is checked and sorted; a sorted one is
+    /// left alone. Both searches of the crate emit sorted rows, so only a hand-made table
+    /// reaches the sorting branch.
+    #[test]
+    fn sort_rows_sorts_unsorted_tables_only() {
+        let mut t = NeighborList {
+            offsets: vec![0, 3, 3, 5],
+            neighbors: vec![2, 0, 1, 1, 0],
+            sorted: false,
+        };
+        assert!(!t.rows_sorted());
+        t.sort_rows();
+        assert_eq!(t.neighbors(), &[0, 1, 2, 0, 1]);
+        assert!(t.rows_sorted());
+        // Sorted content without the flag is recognised by the check.
+        let u = NeighborList {
+            offsets: vec![0, 2, 3],
+            neighbors: vec![1, 2, 0],
+            sorted: false,
+        };
+        assert!(u.rows_sorted());
+        assert_eq!(
+            u,
+            NeighborList {
+                sorted: true,
+                ..u.clone()
+            }
+        );
     }
 }

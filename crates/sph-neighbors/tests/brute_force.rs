@@ -34,6 +34,14 @@ where
     Dim<D>: Dimension<D>,
 {
     let cells = check_against_brute(&CellList::default(), c)?;
+    // The cell list emits ascending rows: the raw rows (not re-sorted) must equal the
+    // brute force's ascending rows, and `sort_rows` must leave the table as it is.
+    let raw: Vec<Vec<u32>> = (0..cells.len()).map(|i| cells.row(i).to_vec()).collect();
+    prop_assert_eq!(&raw, &brute_force(&c.pos, &c.radii, &c.domain));
+    prop_assert!(cells.rows_sorted());
+    let mut resorted = cells.clone();
+    resorted.sort_rows();
+    prop_assert_eq!(&resorted, &cells);
     let two_pass = check_against_brute(
         &CellList {
             fill: FillStrategy::TwoPass,
