@@ -90,37 +90,55 @@ fn static_disk(form: Form, n: usize, steps: usize) -> Result<Static, String> {
     })
 }
 
-/// FSISPH keeps the disk at rest (max |v| < 1e-3 c_water after 1000 steps) with an interface
-/// pressure blip below 5 % (the requirement); classic SPH is recorded.
-#[test]
-fn static_water_disk_stays_at_rest() {
-    for form in [Form::FsisphPaper, Form::FsisphHllc, Form::Sph] {
-        match static_disk(form, 20, 1000) {
-            Ok(r) => {
-                eprintln!(
-                    "{}: max|v| = {:.3e} = {:.2e} c_w, blip max|P−P0|/P0 = {:.3e}",
+fn check_static(form: Form) {
+    match static_disk(form, 20, 1000) {
+        Ok(r) => {
+            eprintln!(
+                "{}: max|v| = {:.3e} = {:.2e} c_w, blip max|P−P0|/P0 = {:.3e}",
+                form.label(),
+                r.max_v,
+                r.max_v / r.c_water,
+                r.blip
+            );
+            if form != Form::Sph {
+                assert!(
+                    r.max_v < 1e-3 * r.c_water,
+                    "{}: max |v| = {}",
                     form.label(),
-                    r.max_v,
-                    r.max_v / r.c_water,
-                    r.blip
+                    r.max_v
                 );
-                if form != Form::Sph {
-                    assert!(
-                        r.max_v < 1e-3 * r.c_water,
-                        "{}: max |v| = {}",
-                        form.label(),
-                        r.max_v
-                    );
-                    assert!(r.blip < 0.05, "{}: blip = {}", form.label(), r.blip);
-                }
-            }
-            Err(e) => {
-                eprintln!("{}: stopped: {e}", form.label());
-                assert_eq!(form, Form::Sph, "{} must run", form.label());
+                assert!(r.blip < 0.05, "{}: blip = {}", form.label(), r.blip);
             }
         }
+        Err(e) => {
+            eprintln!("{}: stopped: {e}", form.label());
+            assert_eq!(form, Form::Sph, "{} must run", form.label());
+        }
     }
-    // PSPH rejects the stiffened-gas water.
+}
+
+/// FSISPH keeps the disk at rest (max |v| < 1e-3 c_water after 1000 steps) with an interface
+/// pressure blip below 5 % (the requirement).
+#[test]
+fn static_water_disk_stays_at_rest_fsisph_paper() {
+    check_static(Form::FsisphPaper);
+}
+
+/// As above for the reference-code preset.
+#[test]
+fn static_water_disk_stays_at_rest_fsisph_hllc() {
+    check_static(Form::FsisphHllc);
+}
+
+/// Classic SPH is recorded (docs/validation.md), not gated; PSPH rejects the stiffened gas.
+#[test]
+#[ignore = "recording only (~15 s at the dev profile): run with cargo test --release -p fsisph-hydro --test fsisph_interfaces -- --ignored"]
+fn static_water_disk_sph_recorded() {
+    check_static(Form::Sph);
+}
+
+#[test]
+fn static_water_disk_psph_rejects_the_stiffened_gas() {
     assert!(static_disk(Form::Psph, 20, 1).is_err());
 }
 
