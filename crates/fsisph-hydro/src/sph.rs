@@ -8,7 +8,7 @@ use crate::error::HydroError;
 use crate::formulation::{Derivatives, DtVote, Formulation, HydroSystem, Thermo, owen_weight};
 use crate::material::{DensityUpdate, evaluate_eos};
 use crate::smoothing::{IdealH, SmoothingConfig};
-use crate::viscosity::{ArtificialViscosity, ViscosityPair, balsara};
+use crate::viscosity::{ArtificialViscosity, ViscosityPair, ViscousTerms, balsara};
 use rayon::prelude::*;
 use sph_core::{Dim, Dimension, Tensor, Vector};
 use sph_kernels::Kernel;
@@ -40,6 +40,13 @@ pub struct SphConfig {
     pub density_sum: DensitySum,
     /// Smoothing-length update settings (n_perh also sets the time-step length scale).
     pub smoothing: SmoothingConfig,
+    /// Keep each pair's scalar s_ij (Δ_ij = s_ij r_ij) from the evaluation for the
+    /// compatible-energy pass instead of recomputing the kernel and viscosity there: the same
+    /// bits either way, about a third less work per RK2 step, but 8 bytes per pair within
+    /// support (~400 bytes per particle at 50 neighbours), which takes a 2-D run past 1 KB
+    /// per particle. Off by default.
+    #[serde(default)]
+    pub pair_cache: bool,
 }
 
 impl Default for SphConfig {
@@ -49,6 +56,7 @@ impl Default for SphConfig {
             xsph: 0.0,
             density_sum: DensitySum::Scatter,
             smoothing: SmoothingConfig::default(),
+            pair_cache: false,
         }
     }
 }
@@ -78,6 +86,9 @@ pub struct ClassicSph<const D: usize, K, Q> {
     balsara: Vec<f64>,
     /// Per-particle factors of the current pass (real and ghost): 1/h and P/(Ω ρ²).
     scratch: Fields,
+    /// True while `scratch` holds the factors of the last evaluation (cleared by every state
+    /// refresh, restore and particle change), so the compatible pass can reuse them.
+    scratch_is_eval: bool,
     /// The pair scalars s_ij (Δ_ij = s_ij r_ij) of the last evaluation, for the compatible
     /// energy pass; see [`PairCache`].
     cache: PairCache,
@@ -275,6 +286,7 @@ where
             grad_v_next: Vec::new(),
             balsara: Vec::new(),
             scratch: Fields::default(),
+            scratch_is_eval: false,
             cache: PairCache::default(),
         }
     }
@@ -322,20 +334,7 @@ where
         let (w_i, dwdq_i, g_i) = kernel_side::<D, K>(&self.kernel, r, inv_r, f.inv_h[i]);
         let (w_j, _, g_j) = kernel_side::<D, K>(&self.kernel, r, inv_r, f.inv_h[j]);
         let v_ij = f.vel[i] - f.vel[j];
-        let visc = self.viscosity.pair(&ViscosityPair {
-            r_ij: *r_ij,
-            v_ij,
-            h_i: f.h[i],
-            h_j: f.h[j],
-            rho_i: f.rho[i],
-            rho_j: f.rho[j],
-            c_i: f.c[i],
-            c_j: f.c[j],
-            balsara_i: f.balsara[i],
-            balsara_j: f.balsara[j],
-            grad_v_i: &f.grad_v[i],
-            grad_v_j: &f.grad_v[j],
-        });
+        let visc = self.viscosity(f, i, j, r_ij, &v_ij);
         let coef_i = f.p_coef[i] + 0.5 * visc.pi_i;
         let coef_j = f.p_coef[j] + 0.5 * visc.pi_j;
         PairTerms {
@@ -348,6 +347,32 @@ where
             w_j,
             dwdq_i,
         }
+    }
+
+    /// The viscous terms of the pair (i, j) (spec §2).
+    #[inline(always)]
+    fn viscosity(
+        &self,
+        f: &PairInputs<'_, D>,
+        i: usize,
+        j: usize,
+        r_ij: &Vector<D>,
+        v_ij: &Vector<D>,
+    ) -> ViscousTerms {
+        self.viscosity.pair(&ViscosityPair {
+            r_ij: *r_ij,
+            v_ij: *v_ij,
+            h_i: f.h[i],
+            h_j: f.h[j],
+            rho_i: f.rho[i],
+            rho_j: f.rho[j],
+            c_i: f.c[i],
+            c_j: f.c[j],
+            balsara_i: f.balsara[i],
+            balsara_j: f.balsara[j],
+            grad_v_i: &f.grad_v[i],
+            grad_v_j: &f.grad_v[j],
+        })
     }
 
     /// The pair inputs over the given per-pass factors.
@@ -454,6 +479,7 @@ where
     /// (gather, the textbook form); see [`DensitySum`].
     fn pre_step(&mut self, sys: &HydroSystem<'_, D>, rho: &mut [f64]) -> Result<(), HydroError> {
         let part = sys.particles;
+        self.scratch_is_eval = false;
         self.scratch.refresh_inv_h(part.h());
         let geo = self.geometry(sys);
         let inv_h = &self.scratch.inv_h;
@@ -512,6 +538,7 @@ where
         thermo: &mut Thermo,
     ) -> Result<(), HydroError> {
         let n = sys.particles.len();
+        self.scratch_is_eval = false;
         thermo.resize(n);
         evaluate_eos(
             sys.particles,
@@ -577,6 +604,7 @@ where
         thermo: &mut Thermo,
     ) -> Result<(), HydroError> {
         let n = sys.particles.len();
+        self.scratch_is_eval = false;
         thermo.resize(n);
         evaluate_eos(
             sys.particles,
@@ -604,8 +632,20 @@ where
         scratch.refresh_inv_h(part.h());
         self.omega.resize(n, 1.0);
         scratch.refresh_p_coef(&thermo.pressure, &self.omega, part.rho());
+        let use_cache = self.config.pair_cache;
         let mut cache = std::mem::take(&mut self.cache);
-        cache.blocks.resize_with(n_real.div_ceil(BLOCK), Vec::new);
+        if use_cache {
+            cache.blocks.resize_with(n_real.div_ceil(BLOCK), Vec::new);
+        } else {
+            cache.blocks = Vec::new();
+        }
+        let mut no_pairs: Vec<Vec<f64>> = Vec::new();
+        no_pairs.resize_with(if use_cache { 0 } else { n_real.div_ceil(BLOCK) }, Vec::new);
+        let pair_store = if use_cache {
+            &mut cache.blocks
+        } else {
+            &mut no_pairs
+        };
         let this = &*self;
         let geo = this.geometry(sys);
         let f = this.inputs(sys, thermo, &scratch);
@@ -633,7 +673,7 @@ where
         };
         out_blocks(out)
             .into_par_iter()
-            .zip(cache.blocks.par_iter_mut())
+            .zip(pair_store.par_iter_mut())
             .enumerate()
             .for_each(|(b, (o, pairs))| {
                 pairs.clear();
@@ -642,7 +682,10 @@ where
                     let mut acc = zero;
                     for_each_near(&geo, i, |j, r_ij, r2| {
                         let t = this.pair_terms(&f, i, j, r_ij, r2);
-                        pairs.push(t.s);
+                        // The compatible pass reuses exactly this s (see PairCache).
+                        if use_cache {
+                            pairs.push(t.s);
+                        }
                         let mj = mass[j];
                         acc.dv -= r_ij * (mj * t.s);
                         // du_i = Σ m_j (P_i/(Ω_i ρ_i²) + ½Π_i) v_ij·∇W_i (spec §3.1).
@@ -697,9 +740,10 @@ where
                     };
                 }
             });
-        cache.shape = Some((n, n_real));
+        cache.shape = use_cache.then_some((n, n_real));
         self.cache = cache;
         self.scratch = scratch;
+        self.scratch_is_eval = true;
         self.grad_v_next.clone_from(&out.grad_v);
         crate::material::check_finite(part, sys.materials, "du/dt", &out.dudt)?;
         if let Some(i) = out
@@ -744,7 +788,20 @@ where
             fields.refresh_p_coef(&thermo.pressure, &self.omega, sys.particles.rho());
             fields
         };
-        let fields = if cached { None } else { Some(recompute()) };
+        // The evaluation's own factors when they are still current, else recomputed.
+        let own = self.scratch_is_eval
+            && self.scratch.inv_h.len() == sys.particles.len()
+            && self.scratch.p_coef.len() == sys.particles.len();
+        let local = if cached || own {
+            None
+        } else {
+            Some(recompute())
+        };
+        let fields = if cached {
+            None
+        } else {
+            Some(local.as_ref().unwrap_or(&self.scratch))
+        };
         out[..n_real]
             .par_chunks_mut(BLOCK)
             .enumerate()
@@ -756,7 +813,7 @@ where
                         self.pair_terms(&f, i, j, r, r2).s
                     });
                 };
-                if let Some(fields) = &fields {
+                if let Some(fields) = fields {
                     slow(chunk, fields);
                     return;
                 }
@@ -777,6 +834,7 @@ where
 
     fn particles_changed(&mut self, keep: &[bool], added: usize) {
         self.cache.clear();
+        self.scratch_is_eval = false;
         // The last evaluation's gradient (per real particle) becomes the viscosity's copy at
         // the next evaluation: keep the survivors' entries, zero for new particles.
         if self.grad_v_next.len() == keep.len() {
@@ -824,6 +882,7 @@ where
 
     fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError> {
         self.cache.clear();
+        self.scratch_is_eval = false;
         self.grad_v_lag.clear();
         self.grad_v_next.clear();
         self.balsara.clear();

@@ -100,12 +100,6 @@ impl Default for MonaghanGingold {
     }
 }
 
-/// μ = h v·r/(r² + ε²h²) (spec §2.1: v_ij·η/(|η|² + ε²) with η = r/h).
-#[inline(always)]
-fn mu(vr: f64, r2: f64, h: f64, eps2: f64) -> f64 {
-    h * vr / (r2 + eps2 * h * h)
-}
-
 #[inline(always)]
 fn e_term(c_l: f64, c_q: f64, c: f64, mu: f64) -> f64 {
     let m = mu.min(0.0);
@@ -123,11 +117,19 @@ impl MonaghanGingold {
         // f_B = ½(B_i + B_j): symmetric in i and j (spec §2.1).
         let fb = 0.5 * (p.balsara_i + p.balsara_j);
         let (cl, cq) = (fb * self.c_l, fb * self.c_q);
-        let mu_i = mu(vr, r2, p.h_i, self.epsilon2);
-        let mu_j = mu(vr, r2, p.h_j, self.epsilon2);
+        // μ_k = h_k v·r/(r² + ε²h_k²) (spec §2.1: v_ij·η/(|η|² + ε²) with η = r/h_k) and
+        // Π_k = e_k/ρ_k, with one division for both μ and one for both 1/ρ: the products
+        // d_i d_j and ρ_i ρ_j are commutative, so seen from j the same bits come out with
+        // i and j swapped.
+        let d_i = r2 + self.epsilon2 * p.h_i * p.h_i;
+        let d_j = r2 + self.epsilon2 * p.h_j * p.h_j;
+        let inv_d = 1.0 / (d_i * d_j);
+        let mu_i = p.h_i * vr * (d_j * inv_d);
+        let mu_j = p.h_j * vr * (d_i * inv_d);
+        let inv_rho = 1.0 / (p.rho_i * p.rho_j);
         ViscousTerms {
-            pi_i: e_term(cl, cq, p.c_i, mu_i) / p.rho_i,
-            pi_j: e_term(cl, cq, p.c_j, mu_j) / p.rho_j,
+            pi_i: e_term(cl, cq, p.c_i, mu_i) * (p.rho_j * inv_rho),
+            pi_j: e_term(cl, cq, p.c_j, mu_j) * (p.rho_i * inv_rho),
         }
     }
 }
@@ -175,16 +177,6 @@ impl LimitedMonaghanGingold {
     }
 }
 
-/// Van Leer limiter VL(x) = 4x/(1+x)² for x > 0, else 0.
-#[inline(always)]
-fn van_leer(x: f64) -> f64 {
-    if x > 0.0 {
-        4.0 * x / ((1.0 + x) * (1.0 + x))
-    } else {
-        0.0
-    }
-}
-
 impl<const D: usize> ArtificialViscosity<D> for LimitedMonaghanGingold {
     fn name(&self) -> &'static str {
         "limited-monaghan-gingold"
@@ -198,14 +190,17 @@ impl<const D: usize> ArtificialViscosity<D> for LimitedMonaghanGingold {
         let lx_j = p.grad_v_j * x;
         let gi = lx_i.dot(&x);
         let gj = lx_j.dot(&x);
-        // φ = VL(min(r_i, r_j)) vanishes unless g_i and g_j have the same sign (r_i = g_i/g_j
-        // up to the 1e-30 guard): skip the limiter entirely in that common case.
-        if gi * gj <= 0.0 || (gi * gj).is_nan() {
+        // φ = VL(min(r_i, r_j)) with r_i = g_i/g_j, r_j = g_j/g_i vanishes unless g_i and g_j
+        // have the same sign: skip the limiter entirely in that common case.
+        let gg = gi * gj;
+        if gg <= 0.0 || gg.is_nan() {
             return self.base.terms(p, &p.v_ij);
         }
-        let ri = gi / (gj.signum() * gj.abs().max(1e-30));
-        let rj = gj / (gi.signum() * gi.abs().max(1e-30));
-        let mut phi = van_leer(ri.min(rj));
+        // Same sign: min(r_i, r_j) = x = min(|g|)/max(|g|) ∈ (0, 1] and VL(x) = 4x/(1 + x)²
+        // = 4 g_i g_j/(g_i + g_j)², written with one division and without overflow as
+        // 4 (g_i/s)(g_j/s), s = g_i + g_j; symmetric in i and j bitwise.
+        let inv_s = 1.0 / (gi + gj);
+        let mut phi = 4.0 * ((gi * inv_s) * (gj * inv_s));
         // Proximity fold for very close pairs, q_min = r/max(h_i, h_j) < q_crit, tested on
         // squares so that the common case costs no square root or division.
         let q_crit = self.eta_crit_frac / self.n_per_h;
@@ -341,6 +336,83 @@ mod tests {
                 prop_assert_eq!(a.pi_j.to_bits(), bb.pi_i.to_bits());
                 prop_assert!(a.pi_i >= 0.0 && a.pi_j >= 0.0);
             }
+        }
+    }
+
+    /// The textbook limited Monaghan–Gingold viscosity (spec §2.1–2.2), written out directly:
+    /// r_i = g_i/g_j and r_j = g_j/g_i, φ = VL(min(r_i, r_j)) with VL(x) = 4x/(1 + x)², the
+    /// proximity fold, v' = v_ij − φ(L_i + L_j)x, μ_k = h_k v'·r/(r² + ε²h_k²), e_k =
+    /// f_B(−C_l c_k μ_k + C_q μ_k²) for μ_k < 0 and Π_k = e_k/ρ_k.
+    fn textbook_limited(lim: &LimitedMonaghanGingold, p: &ViscosityPair<'_, 2>) -> ViscousTerms {
+        let x = p.r_ij * 0.5;
+        let (gi, gj) = ((p.grad_v_i * x).dot(&x), (p.grad_v_j * x).dot(&x));
+        let vl = |y: f64| {
+            if y > 0.0 {
+                4.0 * y / ((1.0 + y) * (1.0 + y))
+            } else {
+                0.0
+            }
+        };
+        let mut phi = if gi * gj > 0.0 {
+            vl((gi / gj).min(gj / gi))
+        } else {
+            0.0
+        };
+        let r = p.r_ij.norm();
+        let q_min = r / p.h_i.max(p.h_j);
+        let q_crit = lim.eta_crit_frac / lim.n_per_h;
+        if q_min < q_crit {
+            let z = (q_min - q_crit) / (lim.eta_fold_frac / lim.n_per_h);
+            phi *= (-z * z).exp();
+        }
+        let v = p.v_ij - (p.grad_v_i * x + p.grad_v_j * x) * phi;
+        let vr = v.dot(&p.r_ij);
+        let b = &lim.base;
+        let fb = 0.5 * (p.balsara_i + p.balsara_j);
+        let e = |h: f64, c: f64| {
+            let mu = (h * vr / (r * r + b.epsilon2 * h * h)).min(0.0);
+            fb * (-b.c_l * c * mu + b.c_q * mu * mu)
+        };
+        ViscousTerms {
+            pi_i: e(p.h_i, p.c_i) / p.rho_i,
+            pi_j: e(p.h_j, p.c_j) / p.rho_j,
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(512))]
+        /// The implementation (one division for φ, one for both μ, one for both 1/ρ) agrees
+        /// with the textbook form to round-off: 1e-12 of the size of the terms before any
+        /// cancellation in v'·r (a few dozen operations of rounding, with margin).
+        #[test]
+        fn limited_viscosity_matches_the_textbook_form(
+            r in prop::array::uniform2(-0.5f64..0.5), v in prop::array::uniform2(-3.0f64..3.0),
+            h in prop::array::uniform2(0.1f64..2.0), rho in prop::array::uniform2(0.1f64..10.0),
+            c in prop::array::uniform2(0.1f64..10.0), g in prop::array::uniform4(-2.0f64..2.0),
+            g2 in prop::array::uniform4(-2.0f64..2.0), b in prop::array::uniform2(0.0f64..1.0),
+        ) {
+            let gi = Tensor::<2>::new(g[0], g[1], g[2], g[3]);
+            let gj = Tensor::<2>::new(g2[0], g2[1], g2[2], g2[3]);
+            let p = ViscosityPair {
+                r_ij: Vector::<2>::new(r[0], r[1]), v_ij: Vector::<2>::new(v[0], v[1]),
+                h_i: h[0], h_j: h[1], rho_i: rho[0], rho_j: rho[1], c_i: c[0], c_j: c[1],
+                balsara_i: b[0], balsara_j: b[1], grad_v_i: &gi, grad_v_j: &gj,
+            };
+            let lim = LimitedMonaghanGingold::new(MonaghanGingold::default(), 4.0);
+            let got = ArtificialViscosity::<2>::pair(&lim, &p);
+            let want = textbook_limited(&lim, &p);
+            // The size of the terms before cancellation: |v'·r| ≤ (|v| + |L_i x| + |L_j x|) r.
+            let x = p.r_ij * 0.5;
+            let r = p.r_ij.norm();
+            let vmax = p.v_ij.norm() + (gi * x).norm() + (gj * x).norm();
+            let m = &lim.base;
+            let size = |h: f64, c: f64, rho: f64| {
+                let mu = h * vmax * r / (r * r + m.epsilon2 * h * h);
+                (m.c_l * c * mu + m.c_q * mu * mu) / rho
+            };
+            let scale = size(p.h_i, p.c_i, p.rho_i).max(size(p.h_j, p.c_j, p.rho_j)).max(1e-300);
+            prop_assert!((got.pi_i - want.pi_i).abs() <= 1e-12 * scale, "{:?} vs {:?}", got, want);
+            prop_assert!((got.pi_j - want.pi_j).abs() <= 1e-12 * scale, "{:?} vs {:?}", got, want);
         }
     }
 

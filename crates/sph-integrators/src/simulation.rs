@@ -215,6 +215,24 @@ pub struct Simulation<const D: usize, F, S> {
     /// state before its first kick.
     refresh_eval_state: bool,
     times: PhaseTimes,
+    /// Reusable buffers, so that a step allocates nothing per particle: the start-of-step
+    /// copy of the real particles (the RK2 base, and what a failed step is rolled back to),
+    /// the derivative buffer the next evaluation writes into (swapped with the state's on
+    /// success, so a failed evaluation leaves the last good derivatives untouched), the
+    /// compatible du/dt output, and the compatible pass's velocity and du/dt⁰ copies
+    /// extended to the ghosts.
+    scratch: Scratch<D>,
+}
+
+/// See [`Simulation`]'s `scratch` field.
+#[derive(Default)]
+struct Scratch<const D: usize> {
+    base: Particles<D>,
+    derivs: Derivatives<D>,
+    dudt: Vec<f64>,
+    rho0: Vec<f64>,
+    v: Vec<Vector<D>>,
+    d0: Vec<f64>,
 }
 
 impl<const D: usize, F: Formulation<D>, S: NeighborSearch<D>> Simulation<D, F, S>
@@ -303,6 +321,7 @@ where
             rebuilds: 0,
             refresh_eval_state: false,
             times: PhaseTimes::default(),
+            scratch: Scratch::default(),
         })
     }
 
@@ -495,6 +514,57 @@ where
     /// Wall time per phase so far.
     pub fn phase_times(&self) -> &PhaseTimes {
         &self.times
+    }
+
+    /// The neighbour table of the last build (real and ghost particles).
+    pub fn neighbor_list(&self) -> &sph_neighbors::NeighborList {
+        self.search.list()
+    }
+
+    /// Heap bytes of the simulation's own per-particle arrays, by part (capacities where the
+    /// arrays are the simulation's, lengths for the particle set and the neighbour table):
+    /// `"particles"` (real and ghost), `"integrator"` (the last derivatives, du/dt, the
+    /// leapfrog copies and the reusable step buffers), `"thermo"` (pressure, sound speed),
+    /// `"neighbour table"` and `"search"` (the Verlet list's reference positions and radii
+    /// plus the radii passed to it, from their documented layout). The formulation's own
+    /// arrays are not included (the formulation trait does not report them).
+    pub fn memory_bytes(&self) -> Vec<(&'static str, usize)> {
+        let v = std::mem::size_of::<Vector<D>>();
+        let derivs = |d: &Derivatives<D>| {
+            v * (d.dvdt.capacity() + d.dxdt.capacity())
+                + 8 * (d.dudt.capacity()
+                    + d.drhodt.capacity()
+                    + d.h_ideal.capacity()
+                    + d.max_q.capacity()
+                    + d.max_vij.capacity())
+                + std::mem::size_of::<sph_core::Tensor<D>>() * d.grad_v.capacity()
+                + d.dsdt
+                    .as_ref()
+                    .map_or(0, |s| s.capacity() * std::mem::size_of::<SymTensor<D>>())
+        };
+        let st = &self.state;
+        let sc = &self.scratch;
+        let integrator = derivs(&st.derivs)
+            + derivs(&sc.derivs)
+            + 8 * (st.dudt_used.capacity()
+                + st.u_eval.capacity()
+                + sc.dudt.capacity()
+                + sc.rho0.capacity()
+                + sc.d0.capacity())
+            + v * (st.v_eval.capacity() + sc.v.capacity())
+            + sc.base.len() * sc.base.bytes_per_particle()
+            + 5 * self.ghosts.len();
+        let n = self.particles.len();
+        vec![
+            ("particles", n * self.particles.bytes_per_particle()),
+            ("integrator", integrator),
+            (
+                "thermo",
+                8 * (self.thermo.pressure.capacity() + self.thermo.sound_speed.capacity()),
+            ),
+            ("neighbour table", self.search.list().table_bytes()),
+            ("search", n * (v + 8) + 8 * self.radii.capacity()),
+        ]
     }
 
     /// Number of neighbour-table builds so far.
@@ -698,19 +768,35 @@ where
         Ok(())
     }
 
-    /// Compatible du/dt with time-centred velocities `v_c` of the real particles.
-    fn compatible(&mut self, v_c: &[Vector<D>], dudt0: &[f64]) -> Vec<f64> {
+    /// Compatible du/dt with time-centred velocities `v_c(i)` of the real particles, into
+    /// `out` (resized to the real particles).
+    fn compatible(
+        &mut self,
+        v_c: impl Fn(usize) -> Vector<D> + Sync,
+        dudt0: &[f64],
+        out: &mut Vec<f64>,
+    ) {
         let t = Instant::now();
         let n = self.particles.len();
-        let mut v = v_c.to_vec();
+        let n_real = self.n_real;
+        let mut v = std::mem::take(&mut self.scratch.v);
         v.resize(n, Vector::<D>::zeros());
-        self.ghosts.copy_vector(self.n_real, &mut v);
-        let mut d0 = dudt0.to_vec();
+        v[..n_real]
+            .par_iter_mut()
+            .with_min_len(1024)
+            .enumerate()
+            .for_each(|(i, x)| *x = v_c(i));
+        self.ghosts.copy_vector(n_real, &mut v);
+        let mut d0 = std::mem::take(&mut self.scratch.d0);
+        d0.clear();
+        d0.extend_from_slice(&dudt0[..n_real]);
         d0.resize(n, 0.0);
-        self.ghosts.copy_scalar(self.n_real, &mut d0);
-        let mut out = vec![0.0; self.n_real];
+        self.ghosts.copy_scalar(n_real, &mut d0);
+        out.resize(n_real, 0.0);
         self.formulation
-            .compatible_dudt(&self.system(), &self.thermo, &v, &d0, &mut out);
+            .compatible_dudt(&self.system(), &self.thermo, &v, &d0, out);
+        self.scratch.v = v;
+        self.scratch.d0 = d0;
         // Constrained particles keep their energy.
         if self.has_constraints() {
             for (i, du) in out.iter_mut().enumerate() {
@@ -720,7 +806,6 @@ where
             }
         }
         self.times.compatible += t.elapsed().as_secs_f64();
-        out
     }
 
     fn enforce_boundaries(&mut self) {
@@ -807,37 +892,106 @@ where
         }
         let t = Instant::now();
         let before = self.times.total();
-        let saved = (
-            self.real_particles(),
-            self.state.clone(),
-            self.formulation.save_state(),
-        );
+        // What a failed step must undo: the particles (copied into the reusable base buffer,
+        // which is also the RK2 start state) and the formulation's private state. The
+        // integrator state is only replaced once a step has succeeded.
+        self.snapshot_base();
+        let saved_formulation = self.formulation.save_state();
+        let base = std::mem::take(&mut self.scratch.base);
         let result = match self.config.kind {
-            IntegratorKind::Rk2 => self.step_rk2(t_stop),
-            IntegratorKind::LeapfrogKdk => self.step_kdk(t_stop),
+            IntegratorKind::Rk2 => self.step_rk2(&base, t_stop),
+            IntegratorKind::LeapfrogKdk => self.step_kdk(&base, t_stop),
         };
         // Whatever the phases did not account for is the update work.
         self.times.update += t.elapsed().as_secs_f64() - (self.times.total() - before);
+        let result = match result {
+            Ok(info) => self.check_state().map(|()| info),
+            Err(e) => Err(e),
+        };
         match result {
             Ok(info) => {
-                self.check_state()?;
+                self.scratch.base = base;
                 self.open_boundaries(info.dt);
                 Ok(info)
             }
             Err(e) => {
-                let (p, s, f) = saved;
-                self.n_real = p.len();
-                self.particles = p;
-                self.state = s;
-                let _ = self.formulation.restore_state(&f);
+                self.roll_back(&base);
+                self.scratch.base = base;
+                let _ = self.formulation.restore_state(&saved_formulation);
                 self.search.invalidate();
+                // The formulation was reset to the last good evaluation: a leapfrog step must
+                // rebuild that evaluation's derived fields before its first kick.
+                self.refresh_eval_state = true;
                 Err(e)
             }
         }
     }
 
+    /// Copy the real particles into the reusable base buffer (in place when the layout
+    /// matches; ids are not copied: the base only serves as a source of the evolved fields).
+    fn snapshot_base(&mut self) {
+        let n = self.n_real;
+        let base = &self.scratch.base;
+        if base.len() != n || base.has_strength() != self.particles.has_strength() {
+            self.scratch.base = self.real_particles();
+            return;
+        }
+        let base = &mut self.scratch.base;
+        let p = &self.particles;
+        let f = base.fields_mut();
+        f.pos.copy_from_slice(&p.pos()[..n]);
+        f.vel.copy_from_slice(&p.vel()[..n]);
+        f.mass.copy_from_slice(&p.mass()[..n]);
+        f.rho.copy_from_slice(&p.rho()[..n]);
+        f.u.copy_from_slice(&p.u()[..n]);
+        f.h.copy_from_slice(&p.h()[..n]);
+        f.material.copy_from_slice(&p.material()[..n]);
+        if let (Some(s), Some(s0)) = (f.stress, p.stress()) {
+            s.copy_from_slice(&s0[..n]);
+        }
+        if let (Some(e), Some(e0)) = (f.plastic_strain, p.plastic_strain()) {
+            e.copy_from_slice(&e0[..n]);
+        }
+    }
+
+    /// Undo a failed step: the real particles get the fields a step changes back from the
+    /// base copy (a step changes neither the particle count, masses, materials nor ids), and
+    /// the ghosts are dropped.
+    fn roll_back(&mut self, base: &Particles<D>) {
+        let n = base.len();
+        self.n_real = n;
+        self.particles.truncate(n);
+        let f = self.particles.fields_mut();
+        f.pos.copy_from_slice(base.pos());
+        f.vel.copy_from_slice(base.vel());
+        f.rho.copy_from_slice(base.rho());
+        f.u.copy_from_slice(base.u());
+        f.h.copy_from_slice(base.h());
+        if let (Some(s), Some(s0)) = (f.stress, base.stress()) {
+            s.copy_from_slice(s0);
+        }
+        if let (Some(e), Some(e0)) = (f.plastic_strain, base.plastic_strain()) {
+            e.copy_from_slice(e0);
+        }
+    }
+
     fn check_state(&mut self) -> Result<(), IntegratorError> {
         let p = &self.particles;
+        // The common case (every particle fine) is one parallel scan; the first bad particle,
+        // if any, is then reported by the serial loop below.
+        let fine = |i: usize| {
+            p.pos()[i].iter().all(|x| x.is_finite())
+                && p.vel()[i].iter().all(|x| x.is_finite())
+                && p.u()[i].is_finite()
+                && p.rho()[i] > 0.0
+        };
+        if (0..self.n_real)
+            .into_par_iter()
+            .with_min_len(1024)
+            .all(fine)
+        {
+            return Ok(());
+        }
         for i in 0..self.n_real {
             let bad = |field: &'static str, value: f64| HydroError::NonFinite {
                 field,
@@ -871,10 +1025,12 @@ where
         Ok(())
     }
 
-    /// Advance the real particles from `base` by `dt` with the given rates.
+    /// Advance the real particles from `base` (densities `rho0`) by `dt` with the given rates.
+    #[allow(clippy::too_many_arguments)]
     fn apply(
         &mut self,
         base: &Particles<D>,
+        rho0: &[f64],
         dt: f64,
         d: &Derivatives<D>,
         dvdt: &[Vector<D>],
@@ -901,7 +1057,7 @@ where
         f.rho[..n]
             .par_iter_mut()
             .enumerate()
-            .for_each(|(i, r)| *r = base.rho()[i] + d.drhodt[i] * dt);
+            .for_each(|(i, r)| *r = rho0[i] + d.drhodt[i] * dt);
         f.h[..n].copy_from_slice(&d.h_ideal);
         // Deviatoric stress (spec §6): S ← S⁰ + Δt Ṡ, the 3-D trace removed, then von Mises
         // radial return with the material's μ and Y at the new state. Fluids keep S = 0.
@@ -940,36 +1096,54 @@ where
         }
     }
 
-    fn step_rk2(&mut self, t_stop: f64) -> Result<StepInfo, IntegratorError> {
+    fn step_rk2(&mut self, base: &Particles<D>, t_stop: f64) -> Result<StepInfo, IntegratorError> {
         // Start of step: summation density and the pressures the time step needs; the
         // correction factors are recomputed after the predictor, where they are used.
         let mut rebuilt = self.prepare_with(true, false)?;
         let (dt, vote) = self.choose_dt(t_stop)?;
-        let base = self.real_particles();
-        // Predictor: half step with the previous derivatives (spec §4.1 step 3).
+        // The start state is the base copy with the density just summed.
+        let n = self.n_real;
+        let mut rho0 = std::mem::take(&mut self.scratch.rho0);
+        rho0.clear();
+        rho0.extend_from_slice(&self.particles.rho()[..n]);
+        // Predictor: half step with the previous derivatives (spec §4.1 step 3). The state's
+        // derivatives and du/dt are only read here; they are replaced once the step succeeds.
         let prev = std::mem::take(&mut self.state.derivs);
         let dudt_prev = std::mem::take(&mut self.state.dudt_used);
-        self.apply(&base, 0.5 * dt, &prev, &prev.dvdt, &dudt_prev, None);
+        let mut mid = std::mem::take(&mut self.scratch.derivs);
+        let mut dudt = std::mem::take(&mut self.scratch.dudt);
+        self.apply(base, &rho0, 0.5 * dt, &prev, &prev.dvdt, &dudt_prev, None);
         self.enforce_boundaries();
-        rebuilt += self.prepare(false)?;
-        // Mid-point evaluation.
-        let mut mid = prev;
-        self.evaluate(&mut mid)?;
+        let r = self.prepare(false).and_then(|rb| {
+            rebuilt += rb;
+            // Mid-point evaluation, into the spare buffer.
+            self.evaluate(&mut mid)
+        });
+        if let Err(e) = r {
+            self.state.derivs = prev;
+            self.state.dudt_used = dudt_prev;
+            self.scratch.derivs = mid;
+            self.scratch.dudt = dudt;
+            self.scratch.rho0 = rho0;
+            return Err(e);
+        }
         // Compatible energy with the time-centred velocity v0 + a Δt/2 (= ½(v0 + v1)).
-        let dudt = if self.config.compatible_energy {
-            let v_half: Vec<Vector<D>> = (0..self.n_real)
-                .map(|i| base.vel()[i] + mid.dvdt[i] * (0.5 * dt))
-                .collect();
-            self.compatible(&v_half, &mid.dudt)
+        if self.config.compatible_energy {
+            let v0 = base.vel();
+            let a = &mid.dvdt;
+            self.compatible(|i| v0[i] + a[i] * (0.5 * dt), &mid.dudt, &mut dudt);
         } else {
-            mid.dudt.clone()
-        };
+            dudt.clone_from(&mid.dudt);
+        }
         // Corrector: full step from the start state with the mid-point derivatives.
-        self.particles.truncate(self.n_real);
-        self.apply(&base, dt, &mid, &mid.dvdt, &dudt, None);
+        self.particles.truncate(n);
+        self.apply(base, &rho0, dt, &mid, &mid.dvdt, &dudt, None);
         self.enforce_boundaries();
         self.state.derivs = mid;
+        self.scratch.derivs = prev;
         self.state.dudt_used = dudt;
+        self.scratch.dudt = dudt_prev;
+        self.scratch.rho0 = rho0;
         self.state.time += dt;
         self.state.step += 1;
         self.state.dt_last = dt;
@@ -980,7 +1154,7 @@ where
         })
     }
 
-    fn step_kdk(&mut self, t_stop: f64) -> Result<StepInfo, IntegratorError> {
+    fn step_kdk(&mut self, base: &Particles<D>, t_stop: f64) -> Result<StepInfo, IntegratorError> {
         // The state holds the synchronised (x_n, v_n, u_n); the last evaluation was made on
         // (x_n, v_eval, u_eval) and the formulation still holds that evaluation's fields.
         if std::mem::take(&mut self.refresh_eval_state) {
@@ -988,8 +1162,9 @@ where
             // evaluation's state (positions unchanged since, so the summations give the same
             // bits): the first kick's compatible pass needs exactly those.
             self.swap_eval_state();
-            self.prepare(true)?;
+            let r = self.prepare(true);
             self.swap_eval_state();
+            r?;
         }
         let (dt, vote) = self.choose_dt(t_stop)?;
         let n = self.n_real;
@@ -997,21 +1172,19 @@ where
         let v_n: Vec<Vector<D>> = self.particles.vel()[..n].to_vec();
         let v_h: Vec<Vector<D>> = (0..n).map(|i| v_n[i] + d.dvdt[i] * (0.5 * dt)).collect();
         // Kick 1, compatible with the last evaluation: its state is restored for the pass.
-        let du1 = if self.config.compatible_energy {
-            let v_c: Vec<Vector<D>> = (0..n).map(|i| (v_n[i] + v_h[i]) * 0.5).collect();
+        let mut du1 = Vec::new();
+        if self.config.compatible_energy {
             self.swap_eval_state();
-            let r = self.compatible(&v_c, &d.dudt);
+            self.compatible(|i| (v_n[i] + v_h[i]) * 0.5, &d.dudt, &mut du1);
             self.swap_eval_state();
-            r
         } else {
-            d.dudt.clone()
-        };
-        let base = self.real_particles();
+            du1.clone_from(&d.dudt);
+        }
         let u_h: Vec<f64> = (0..n).map(|i| base.u()[i] + du1[i] * (0.5 * dt)).collect();
         // Drift with the half-step velocity; predicted v, u for the evaluation.
         let v_pred: Vec<Vector<D>> = (0..n).map(|i| v_h[i] + d.dvdt[i] * (0.5 * dt)).collect();
         let du_half: Vec<f64> = du1.iter().map(|x| x * 0.5).collect();
-        self.apply(&base, dt, &d, &d.dvdt, &du1, Some(&v_h));
+        self.apply(base, base.rho(), dt, &d, &d.dvdt, &du1, Some(&v_h));
         {
             let f = self.particles.fields_mut();
             f.vel[..n].copy_from_slice(&v_pred);
@@ -1020,19 +1193,36 @@ where
             }
         }
         self.enforce_boundaries();
-        let rebuilt = self.prepare(true)?;
-        let mut next = d;
-        self.evaluate(&mut next)?;
+        // The new evaluation goes into the spare buffer: a failure leaves `d` intact.
+        let mut next = std::mem::take(&mut self.scratch.derivs);
+        let r = self.prepare(true).and_then(|rb| {
+            self.evaluate(&mut next)?;
+            Ok(rb)
+        });
+        let rebuilt = match r {
+            Ok(rb) => rb,
+            Err(e) => {
+                self.state.derivs = d;
+                self.scratch.derivs = next;
+                return Err(e);
+            }
+        };
         // Kick 2 on the new evaluation.
         let v_1: Vec<Vector<D>> = (0..n).map(|i| v_h[i] + next.dvdt[i] * (0.5 * dt)).collect();
-        let du2 = if self.config.compatible_energy {
-            let v_c: Vec<Vector<D>> = (0..n).map(|i| (v_h[i] + v_1[i]) * 0.5).collect();
-            self.compatible(&v_c, &next.dudt)
+        let mut du2 = std::mem::take(&mut self.state.dudt_used);
+        if self.config.compatible_energy {
+            self.compatible(|i| (v_h[i] + v_1[i]) * 0.5, &next.dudt, &mut du2);
         } else {
-            next.dudt.clone()
-        };
-        self.state.v_eval = self.particles.vel()[..n].to_vec();
-        self.state.u_eval = self.particles.u()[..n].to_vec();
+            du2.clone_from(&next.dudt);
+        }
+        self.state.v_eval.clear();
+        self.state
+            .v_eval
+            .extend_from_slice(&self.particles.vel()[..n]);
+        self.state.u_eval.clear();
+        self.state
+            .u_eval
+            .extend_from_slice(&self.particles.u()[..n]);
         {
             let f = self.particles.fields_mut();
             f.vel[..n].copy_from_slice(&v_1);
@@ -1042,6 +1232,7 @@ where
         }
         self.state.dudt_used = du2;
         self.state.derivs = next;
+        self.scratch.derivs = d;
         self.state.time += dt;
         self.state.step += 1;
         self.state.dt_last = dt;
@@ -1106,4 +1297,179 @@ fn retain_derivatives<const D: usize>(d: &mut Derivatives<D>, keep: &[bool]) {
     retain_vec(&mut d.h_ideal, keep);
     retain_vec(&mut d.max_q, keep);
     retain_vec(&mut d.max_vij, keep);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fsisph_hydro::{
+        AnyViscosity, ClassicSph, LimitedMonaghanGingold, Material, MonaghanGingold, SphConfig,
+    };
+    use sph_core::{MaterialId, ParticleInit};
+    use sph_eos::GammaLawGas;
+    use sph_kernels::KernelKind;
+    use sph_neighbors::CellList;
+    use std::f64::consts::TAU;
+    use std::sync::Arc;
+
+    type Sim = Simulation<2, ClassicSph<2, KernelKind, AnyViscosity>, CellList>;
+
+    /// A 16² periodic lattice with a shearing, compressing velocity field (so the viscosity,
+    /// its limiter and the Balsara switch are all active), jittered so rows are irregular.
+    fn scene(kind: IntegratorKind, pair_cache: bool) -> Sim {
+        let mut materials = Materials::new();
+        materials
+            .add(
+                "gas",
+                Material::fluid(Arc::new(GammaLawGas::new(1.4).unwrap())),
+            )
+            .unwrap();
+        let n = 16;
+        let dx = 1.0 / n as f64;
+        let mut p = Particles::<2>::new();
+        for j in 0..n {
+            for i in 0..n {
+                let jit = 0.1 * dx * (((i * 7 + j * 13) % 11) as f64 / 11.0 - 0.5);
+                let (x, y) = ((i as f64 + 0.5) * dx + jit, (j as f64 + 0.5) * dx - jit);
+                p.push(ParticleInit {
+                    pos: Vector::<2>::new(x, y),
+                    vel: Vector::<2>::new(
+                        0.3 * (TAU * y).sin() + 0.2 * (TAU * x).cos(),
+                        0.3 * (TAU * x).sin(),
+                    ),
+                    mass: dx * dx,
+                    rho: 1.0,
+                    u: 1.0 + 0.1 * (TAU * x).cos(),
+                    h: 3.0 * dx,
+                    material: MaterialId(0),
+                });
+            }
+        }
+        let mut cfg = SphConfig {
+            pair_cache,
+            ..SphConfig::default()
+        };
+        cfg.smoothing.n_per_h = 3.0;
+        let q = AnyViscosity::Limited(LimitedMonaghanGingold::new(MonaghanGingold::default(), 3.0));
+        let sph = ClassicSph::new(KernelKind::WendlandC4, q, cfg);
+        let domain = Domain::periodic(Vector::<2>::new(0.0, 0.0), Vector::<2>::new(1.0, 1.0));
+        let config = IntegratorConfig {
+            kind,
+            ..IntegratorConfig::default()
+        };
+        Simulation::new(p, materials, domain, sph, CellList::default(), config).unwrap()
+    }
+
+    fn bits(sim: &Sim) -> Vec<u64> {
+        let p = sim.particles();
+        let mut out = vec![sim.time().to_bits()];
+        for i in 0..sim.n_real() {
+            out.extend(p.pos()[i].iter().map(|x| x.to_bits()));
+            out.extend(p.vel()[i].iter().map(|x| x.to_bits()));
+            out.extend([p.rho()[i].to_bits(), p.u()[i].to_bits(), p.h()[i].to_bits()]);
+        }
+        out
+    }
+
+    fn run(sim: &mut Sim, steps: usize) {
+        for _ in 0..steps {
+            sim.step(f64::INFINITY).unwrap();
+        }
+    }
+
+    /// The pair cache stores exactly the scalars the compatible pass would recompute, so a
+    /// run with it is bitwise the run without it, for both integrators, on 1 and 2 threads.
+    #[test]
+    fn pair_cache_changes_no_bit() {
+        for kind in [IntegratorKind::Rk2, IntegratorKind::LeapfrogKdk] {
+            let mut reference = scene(kind, false);
+            run(&mut reference, 12);
+            for threads in [1, 2] {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                let mut cached = scene(kind, true);
+                pool.install(|| run(&mut cached, 12));
+                assert!(
+                    bits(&cached) == bits(&reference),
+                    "{kind:?}, {threads} threads"
+                );
+            }
+        }
+    }
+
+    /// With the cache on, a run restored from a checkpoint (whose first compatible pass has no
+    /// cache and recomputes) continues bitwise as the uninterrupted one.
+    #[test]
+    fn restart_with_pair_cache_is_bitwise() {
+        for kind in [IntegratorKind::Rk2, IntegratorKind::LeapfrogKdk] {
+            let mut first = scene(kind, true);
+            run(&mut first, 5);
+            let (particles, state) = first.checkpoint();
+            let mut resumed = scene(kind, true);
+            resumed.restore(particles, state).unwrap();
+            run(&mut first, 5);
+            run(&mut resumed, 5);
+            assert!(bits(&first) == bits(&resumed), "{kind:?}");
+        }
+    }
+
+    /// A step that fails (here: the time step falls below dt_min after the start-of-step
+    /// density sum) leaves the state bitwise as it was, and the run continues bitwise as one
+    /// that never tried.
+    #[test]
+    fn a_failed_step_is_rolled_back() {
+        for kind in [IntegratorKind::Rk2, IntegratorKind::LeapfrogKdk] {
+            let mut sim = scene(kind, true);
+            let mut twin = scene(kind, true);
+            run(&mut sim, 3);
+            run(&mut twin, 3);
+            let before = bits(&sim);
+            sim.config.dt_min = 1e9;
+            let err = sim.step(f64::INFINITY).unwrap_err();
+            assert!(
+                matches!(err, IntegratorError::TimeStepCollapse { .. }),
+                "{err}"
+            );
+            assert!(
+                bits(&sim) == before,
+                "{kind:?}: state changed by a failed step"
+            );
+            sim.config.dt_min = 0.0;
+            run(&mut sim, 3);
+            run(&mut twin, 3);
+            assert!(bits(&sim) == bits(&twin), "{kind:?}: continuation differs");
+        }
+    }
+
+    /// Compatible energy with the cache: the total energy changes by round-off only
+    /// (|ΔE/E| < 1e-13 over 20 steps: ~1e-15 per step, the compatible update's guarantee).
+    #[test]
+    fn energy_is_conserved_with_the_pair_cache() {
+        for kind in [IntegratorKind::Rk2, IntegratorKind::LeapfrogKdk] {
+            let mut sim = scene(kind, true);
+            sim.initialize().unwrap();
+            let e0 = sim.total_energy();
+            run(&mut sim, 20);
+            let de = (sim.total_energy() - e0).abs() / e0.abs();
+            assert!(de < 1e-13, "{kind:?}: |dE/E| = {de:e}");
+        }
+    }
+
+    /// The memory report covers the per-particle arrays: at least the particle set and the
+    /// neighbour table, and every part is non-zero after a step.
+    #[test]
+    fn memory_report_lists_every_part() {
+        let mut sim = scene(IntegratorKind::Rk2, false);
+        run(&mut sim, 1);
+        let parts = sim.memory_bytes();
+        let n = sim.n_real();
+        for (name, b) in &parts {
+            assert!(*b > 0, "{name} reports 0 bytes");
+        }
+        let get = |k: &str| parts.iter().find(|p| p.0 == k).unwrap().1;
+        assert_eq!(get("particles"), n * sim.particles().bytes_per_particle());
+        assert_eq!(get("neighbour table"), sim.neighbor_list().table_bytes());
+    }
 }

@@ -74,6 +74,20 @@ macro_rules! impl_kernel {
             fn d2w_dq2(&self, $q2: f64) -> f64 {
                 if $q2 >= $extent { 0.0 } else { $sigma * $d2f }
             }
+            /// Both with one support test, the same expressions as `w` and `dw_dq` (so the
+            /// same bits); inlined into a pair loop, the compiler shares their common powers
+            /// of (1 − q).
+            #[inline(always)]
+            fn w_dw(&self, q: f64) -> (f64, f64) {
+                if q >= $extent {
+                    (0.0, 0.0)
+                } else {
+                    #[allow(unused_variables)]
+                    let $q0 = q;
+                    let $q1 = q;
+                    ($sigma * $f, $sigma * $df)
+                }
+            }
         }
     };
 }
@@ -321,6 +335,46 @@ mod tests {
             assert!(tol(Kernel::<3>::w(&k, q), w3), "q={q}");
             assert!(tol(Kernel::<3>::dw_dq(&k, q), dw3), "q={q}");
         }
+    }
+
+    /// The fused `w_dw` of every analytic kernel returns bitwise `(w, dw_dq)` on and off the
+    /// support (pair loops use it, tests and tables use the separate calls), NaN included.
+    #[test]
+    fn fused_w_dw_equals_the_separate_calls_bitwise() {
+        fn check<const D: usize, K: Kernel<D>>(k: K) {
+            let e = k.extent();
+            for n in 0..=1000 {
+                let q = 1.1 * e * n as f64 / 1000.0;
+                let (w, dw) = k.w_dw(q);
+                assert_eq!(w.to_bits(), k.w(q).to_bits(), "{} D={D} q={q}", k.name());
+                assert_eq!(
+                    dw.to_bits(),
+                    k.dw_dq(q).to_bits(),
+                    "{} D={D} q={q}",
+                    k.name()
+                );
+            }
+            let (w, dw) = k.w_dw(f64::NAN);
+            assert!(
+                w.is_nan() && dw.is_nan(),
+                "{} D={D}: NaN in, NaN out",
+                k.name()
+            );
+        }
+        macro_rules! all {
+            ($($k:expr),*) => {$(
+                check::<1, _>($k);
+                check::<2, _>($k);
+                check::<3, _>($k);
+            )*};
+        }
+        all!(
+            WendlandC2,
+            WendlandC4,
+            WendlandC6,
+            CubicSpline,
+            QuinticSpline
+        );
     }
 
     /// The spec §5.1 inflection points (w'' = 0): 0.275978 in 1-D, 0.235571 in 2-D/3-D, to the
