@@ -4,8 +4,10 @@
 //! with D ∈ {2, 3}, DIST ∈ {uniform, clustered}, SEARCH ∈ {cell, tree}, FILL ∈ {buffered,
 //! twopass}. Thread count from RAYON_NUM_THREADS. Uniform clouds live in a periodic unit box,
 //! clustered ones in an open box; both are Morton-sorted first (cell-ordered memory). Prints
-//! the best and median build time over REPS builds, stored pairs, pairs per second, ns per
-//! stored pair, table bytes, and the process's peak RSS (VmHWM) at the end.
+//! the best and median build time over REPS builds, the best CPU time of a build (all threads,
+//! 10 ms ticks: steadier than wall time on a shared machine), the best rebuild into a reused
+//! table, the cost of `sort_rows` on the table as built and once more, stored pairs, pairs per
+//! second, ns per stored pair, table bytes, and the process's peak RSS (VmHWM) after the builds.
 
 use sph_core::{Dim, Dimension, Vector};
 use sph_neighbors::cloud::{clustered, uniform};
@@ -87,6 +89,8 @@ where
     }
     // The simulation sorts rows after every build: time that on the table as built, then the
     // (cheap) call on an already sorted table.
+    // Peak RSS of the builds, before the copy below adds a second table.
+    let rss = peak_rss_mib();
     let mut sorted = list.clone();
     let t = Instant::now();
     sorted.sort_rows();
@@ -119,7 +123,7 @@ where
         best * 1e9 / pairs as f64,
         list.table_bytes() as f64 / (1 << 20) as f64,
         list.table_bytes() as f64 / pairs as f64,
-        peak_rss_mib(),
+        rss,
     );
 }
 

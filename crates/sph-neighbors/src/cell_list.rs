@@ -1,5 +1,5 @@
-//! Hand-written cell list: counting sort into cells of side ≥ R_max, contiguous cell ranges,
-//! 3^D stencil, periodic wrap by index arithmetic.
+//! Hand-written cell list: counting sort into cells of side ≥ R_max / k, contiguous cell
+//! ranges, (2k + 1)^D stencil, periodic wrap by index arithmetic, ascending rows.
 
 use crate::domain::norm2;
 use crate::list::{FillStrategy, NeighborList, assemble};
@@ -16,24 +16,25 @@ const CELL_MARGIN: f64 = 1e-9;
 /// correct, only slower.
 const MAX_CELLS_PER_PARTICLE: usize = 4;
 
-/// The default neighbour search: a uniform grid of cells of side ≥ max R.
+/// The default neighbour search: a uniform grid of cells of side ≥ max R / k.
 ///
-/// Because every cell side is at least the largest support radius, any pair with
-/// |r_ij| < max(R_i, R_j) lies in the same or an adjacent cell, so scanning the 3^D stencil
-/// around each particle's cell and testing the symmetric criterion finds every pair. With a
+/// Because every cell side is at least the largest support radius over k (k = 1 in 2-D and
+/// 3-D, 2 in 1-D), any pair with |r_ij| < max(R_i, R_j) lies at most k cells apart along
+/// every axis, so scanning the (2k + 1)^D stencil around each particle's cell and testing the
+/// symmetric criterion finds every pair. With a
 /// nearly uniform h this is the fastest search; when h varies strongly the cells are sized by
 /// the largest R and dense regions become slow (use [`crate::KdTree`] there).
 ///
-/// * **Periodic axes.** The box is tiled exactly by n = ⌊L / R_max⌋ cells. A stencil cell past
-///   a face wraps by index arithmetic and carries the image shift ±L, so
-///   r_ij = (x_i − x_j) ± L, bitwise the value [`Domain::displacement`] gives. When fewer than
-///   3 cells fit (n < 3, possible since R < L/2 only bounds n ≥ 2) the axis gets one cell and
-///   every candidate is tested with the minimum image; still exact, just more candidates.
+/// * **Periodic axes.** The box is tiled exactly by n = ⌊L k / R_max⌋ cells. A stencil cell
+///   past a face wraps by index arithmetic and carries the image shift ±L, so
+///   r_ij = (x_i − x_j) ± L, bitwise the value [`Domain::displacement`] gives. If n < 2k + 1
+///   the reach k is lowered; when fewer than 3 cells fit even at k = 1 (possible since
+///   R < L/2 only bounds n ≥ 2) the axis gets one cell and every candidate is tested with the
+///   minimum image; still exact, just more candidates.
 /// * **Open axes.** The grid spans the particles' bounding box; `lo`/`hi` are ignored.
-/// * **Row order.** Stencil cells in lexicographic order of their offsets (−1, 0, +1 per axis,
-///   axis 0 slowest), and within a cell by ascending particle index (the counting sort is
-///   stable). This is a function of the input only, so rows are bitwise identical for any
-///   thread count; call [`NeighborList::sort_rows`] for ascending order.
+/// * **Row order.** Ascending: each row is sorted right after its scan, while it is in L1,
+///   so [`NeighborList::sort_rows`] is a no-op on the result. Rows are a function of the
+///   input only, bitwise identical for any thread count.
 ///
 /// ```
 /// use sph_core::Vector;
@@ -42,9 +43,8 @@ const MAX_CELLS_PER_PARTICLE: usize = 4;
 /// let pos: Vec<Vector<2>> = (0..10).map(|i| Vector::<2>::new(i as f64, 0.0)).collect();
 /// let radii = vec![1.5; 10];
 /// let list = CellList::default().build(&pos, &radii, &Domain::open()).unwrap();
-/// let mut row = list.row(4).to_vec();
-/// row.sort();
-/// assert_eq!(row, vec![3, 5]);
+/// assert_eq!(list.row(4), &[3, 5]); // ascending as built
+/// assert!(list.rows_sorted());
 /// ```
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct CellList {

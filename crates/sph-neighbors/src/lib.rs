@@ -14,7 +14,8 @@
 //! Works in 1, 2 and 3-D, periodic along any subset of axes.
 //!
 //! * [`CellList`] (the default): counting sort into cells of side ≥ max R, contiguous cell
-//!   ranges, 3^D stencil, periodic wrap by index arithmetic. Fastest for nearly uniform h.
+//!   ranges, 3^D stencil, periodic wrap by index arithmetic, ascending rows. Fastest for nearly
+//!   uniform h.
 //! * [`KdTree`]: kiddo 6 `ImmutableKdTree` gather queries plus a transpose; for strongly
 //!   varying h, and as an oracle for the cell list.
 //! * [`morton_order`]: Z-order permutation of the particle arrays (a gather permutation for
@@ -23,8 +24,9 @@
 //! * Bad input (NaN/inf positions, R ≤ 0, particles outside a periodic box, R ≥ L/2 on a
 //!   periodic axis) returns a [`NeighborError`] naming the particle, axis and allowed range.
 //!
-//! **Determinism.** Every row's order is a function of the input alone (cell list: stencil
-//! order; tree: ascending), so tables are bitwise identical for any number of rayon threads.
+//! **Determinism.** Rows come out ascending from both searches (so
+//! [`NeighborList::sort_rows`] is a no-op), a function of the input alone: tables are bitwise
+//! identical for any number of rayon threads.
 //!
 //! ```
 //! use sph_core::Vector;
@@ -46,8 +48,8 @@
 //!
 //! let mut cells = CellList::default().build(&pos, &radii, &domain).unwrap();
 //! let mut tree = KdTree::default().build(&pos, &radii, &domain).unwrap();
-//! cells.sort_rows();
-//! assert_eq!(cells, tree); // both searches find the same pairs
+//! cells.sort_rows(); // a no-op: both searches emit ascending rows
+//! assert_eq!(cells, tree); // both searches find the same pairs, in the same order
 //!
 //! // Symmetric: particle 0 reaches further, and every particle it reaches lists it back.
 //! for &j in cells.row(0) {
