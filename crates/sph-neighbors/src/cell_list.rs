@@ -413,6 +413,20 @@ struct Run<'a, const D: usize> {
 /// Candidates per block of the two-stage scan below (a power of two, see the compaction).
 const BLOCK: usize = 64;
 
+/// Room for one row's hits, as many as it has candidates: kept per chunk and only grown, so
+/// a row costs neither a growth check per run nor zero-filling its candidate count (~7× the
+/// hits in 3-D); the hits are then copied once into the chunk buffer.
+struct RowSpace(Vec<u32>);
+
+impl RowSpace {
+    fn room(&mut self, total: usize) -> &mut [u32] {
+        if self.0.len() < total {
+            self.0.resize(total, 0);
+        }
+        &mut self.0[..total]
+    }
+}
+
 /// Per-chunk scratch of the scan, kept across rows so that no call initialises it.
 struct Scratch {
     /// Hit flags of one block, 0 or 1.
@@ -521,6 +535,7 @@ where
                 hit: [0; BLOCK],
                 tmp: [0; BLOCK],
             };
+            let mut candidates = RowSpace(Vec::new());
             move |i: usize, buf: &mut Vec<u32>| {
                 let pi = pos[i];
                 let c = b.grid.coords(&pi);
@@ -542,8 +557,7 @@ where
                             (b.start[c0], b.start[c0 + l])
                         });
                         let total: usize = cells.clone().map(|(lo, hi)| hi - lo).sum();
-                        buf.resize(before + total, 0);
-                        let row = &mut buf[before..];
+                        let row = candidates.room(total);
                         let mut cur = 0;
                         for (lo, hi) in cells {
                             let r = run(lo, hi);
@@ -560,8 +574,7 @@ where
                             .iter()
                             .map(|s| b.start[s.cell_end] - b.start[s.cell])
                             .sum();
-                        buf.resize(before + total, 0);
-                        let row = &mut buf[before..];
+                        let row = candidates.room(total);
                         let mut cur = 0;
                         for s in &st {
                             let r = run(b.start[s.cell], b.start[s.cell_end]);
@@ -574,7 +587,7 @@ where
                         cur
                     }
                 };
-                buf.truncate(before + cur);
+                buf.extend_from_slice(&candidates.0[..cur]);
                 // The scans keep i itself (d = 0 < R_i), which sits in exactly one stencil
                 // cell (the stencil cells are distinct): drop it here rather than test j ≠ i
                 // for every candidate.
