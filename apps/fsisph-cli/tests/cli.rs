@@ -93,12 +93,16 @@ fn bad_input_exits_2_with_one_line() {
         "{err}"
     );
 
-    let o = fsisph(&["run", &repo("scenes/sod.toml"), "--formulation", "fsisph"]);
+    let o = fsisph(&[
+        "run",
+        &repo("scenes/sod.toml"),
+        "--formulation",
+        "fsisph",
+        "--set",
+        "fsisph.preset=\"nope\"",
+    ]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(
-        String::from_utf8_lossy(&o.stderr)
-            .contains("formulation `fsisph` is not available in this build yet")
-    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("`fsisph.preset`"));
 
     let o = fsisph(&["resume", out.join("missing.bin").to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));

@@ -23,16 +23,6 @@ pub enum RunError {
         /// What is wrong.
         message: String,
     },
-    /// A formulation the scene names is not compiled into this build.
-    #[error(
-        "{file}: `scene.formulation`: formulation `{name}` is not available in this build yet (available: sph)"
-    )]
-    Unavailable {
-        /// Scene file.
-        file: String,
-        /// The formulation.
-        name: String,
-    },
     /// A checkpoint or snapshot file cannot be used.
     #[error("{}: {message}", .path.display())]
     BadFile {
@@ -75,10 +65,7 @@ impl RunError {
     pub fn is_input_error(&self) -> bool {
         matches!(
             self,
-            RunError::Scene(_)
-                | RunError::Setup { .. }
-                | RunError::Unavailable { .. }
-                | RunError::BadFile { .. }
+            RunError::Scene(_) | RunError::Setup { .. } | RunError::BadFile { .. }
         )
     }
 }

@@ -2,8 +2,8 @@
 
 use crate::RunError;
 use fsisph_hydro::{
-    AnyViscosity, ClassicSph, Formulation, LimitedMonaghanGingold, MonaghanGingold,
-    SmoothingConfig, SphConfig,
+    AnyViscosity, ClassicSph, Formulation, Fsisph, FsisphConfig, LimitedMonaghanGingold,
+    MonaghanGingold, Psph, PsphConfig, SmoothingConfig, SphConfig,
 };
 use sph_core::{Dim, Dimension};
 use sph_io::scene::{FormulationName, Scene, ViscosityKind};
@@ -32,8 +32,8 @@ pub fn viscosity(scene: &Scene) -> AnyViscosity {
     }
 }
 
-/// Build the formulation the scene names. This is the one place a new formulation is added:
-/// "psph" and "fsisph" are routed here and report that they are not in this build yet.
+/// Build the formulation the scene names (`scene.formulation`): classic SPH, PSPH or FSISPH,
+/// all over the scene's kernel and viscosity. This is the one place a formulation is added.
 pub fn build_formulation<const D: usize>(
     scene: &Scene,
     file: &str,
@@ -62,9 +62,67 @@ where
             );
             Ok(Box::new(sph))
         }
-        name @ (FormulationName::Psph | FormulationName::Fsisph) => Err(RunError::Unavailable {
-            file: file.to_string(),
-            name: name.to_string(),
-        }),
+        FormulationName::Psph => {
+            let psph = Psph::<D, KernelKind, AnyViscosity>::new(
+                scene.kernel.kind,
+                viscosity(scene),
+                PsphConfig { smoothing },
+            );
+            Ok(Box::new(psph))
+        }
+        FormulationName::Fsisph => {
+            let mut cfg = fsisph_config(scene, file)?;
+            cfg.smoothing = smoothing;
+            let f = Fsisph::<D, KernelKind, AnyViscosity>::new(
+                scene.kernel.kind,
+                viscosity(scene),
+                cfg,
+            )
+            .map_err(|e| RunError::Setup {
+                file: file.to_string(),
+                key: "fsisph".to_string(),
+                message: e.to_string(),
+            })?;
+            Ok(Box::new(f))
+        }
+    }
+}
+
+/// The FSISPH options of a scene: the named preset with the `[fsisph].options` keys laid over
+/// it (nested tables merge key by key), checked by the same serde rules as the preset itself.
+pub fn fsisph_config(scene: &Scene, file: &str) -> Result<FsisphConfig, RunError> {
+    let invalid = |key: &str, message: String| RunError::Setup {
+        file: file.to_string(),
+        key: key.to_string(),
+        message,
+    };
+    let preset = FsisphConfig::preset(&scene.fsisph.preset).map_err(|_| {
+        invalid(
+            "fsisph.preset",
+            format!(
+                "\"{}\" is not a preset (allowed: fsisph-paper, fsisph-hllc)",
+                scene.fsisph.preset
+            ),
+        )
+    })?;
+    if scene.fsisph.options.is_empty() {
+        return Ok(preset);
+    }
+    let mut base = toml::Table::try_from(&preset)
+        .map_err(|e| invalid("fsisph.preset", format!("cannot represent the preset: {e}")))?;
+    merge(&mut base, &scene.fsisph.options);
+    toml::Value::Table(base)
+        .try_into::<FsisphConfig>()
+        .map_err(|e| invalid("fsisph.options", e.to_string().trim().replace('\n', " ")))
+}
+
+fn merge(base: &mut toml::Table, over: &toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            _ => {
+                base.insert(k.clone(), v.clone());
+            }
+        }
     }
 }

@@ -187,14 +187,28 @@ fn unknown_formulation_lists_the_variants() {
 }
 
 #[test]
-fn formulations_not_in_this_build_say_so() {
-    let e = run_err(&["scene.formulation=psph"]);
+fn bad_fsisph_presets_and_options_are_named() {
+    let e = run_err(&[
+        "scene.formulation=\"fsisph\"",
+        "fsisph.preset=\"fsisph-2030\"",
+    ]);
     assert!(e.is_input_error());
+    let m = e.to_string();
     assert!(
-        e.to_string()
-            .contains("formulation `psph` is not available in this build yet"),
-        "{e}"
+        m.contains("`fsisph.preset`") && m.contains("fsisph-2030") && m.contains("fsisph-paper"),
+        "{m}"
     );
+    let e = run_err(&[
+        "scene.formulation=\"fsisph\"",
+        "fsisph.options={ energy_partitoin = \"paper-fij\" }",
+    ]);
+    assert!(e.is_input_error());
+    let m = e.to_string();
+    assert!(
+        m.contains("`fsisph.options`") && m.contains("energy_partitoin"),
+        "{m}"
+    );
+    assert_eq!(m.lines().count(), 1, "{m}");
 }
 
 #[test]
@@ -215,4 +229,54 @@ fn several_problems_are_reported_together() {
         "{m}"
     );
     assert!(m.contains("`exact.left.rho`"), "{m}");
+}
+
+#[test]
+fn the_three_formulations_run_the_shipped_sod() {
+    // One scene, three formulations (`--formulation`), each against the exact solution at
+    // half the default resolution (200 + 25 particles). The gate is 1.6× the independent
+    // classic SPH's L1(ρ) = 0.00682 at this resolution (validation.md §1.3), as the
+    // full-resolution gate 0.0075 is 1.5× its value there.
+    for (name, preset) in [
+        ("sph", None),
+        ("psph", None),
+        ("fsisph", Some("fsisph-hllc")),
+        ("fsisph", Some("fsisph-paper")),
+    ] {
+        let mut sets = vec![
+            format!("scene.formulation=\"{name}\""),
+            "regions.0.n=[200]".to_string(),
+        ];
+        if let Some(p) = preset {
+            sets.push(format!("fsisph.preset=\"{p}\""));
+        }
+        let src = SceneSource::read(scene("sod.toml"), sets).unwrap();
+        let out = std::env::temp_dir().join(format!(
+            "fsisph-runner-3f-{name}-{}-{}",
+            preset.unwrap_or(""),
+            std::process::id()
+        ));
+        let r = run(
+            &src,
+            RunOptions {
+                out_dir: Some(out.clone()),
+                ..RunOptions::default()
+            },
+        )
+        .unwrap_or_else(|e| panic!("{name} {preset:?}: {e}"));
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        let l1 = summary["extra"]["l1_rho"].as_f64().unwrap();
+        eprintln!(
+            "{name} {preset:?}: L1(rho) = {l1:.5}, dE/E = {}",
+            summary["energy_error_relative"]
+        );
+        assert!(l1 < 0.011, "{name}: L1(rho) = {l1}");
+        // The walls' mirror ghosts keep their share of the pair work, so energy is conserved
+        // to ~1e-10 here rather than to round-off (periodic scenes: ~1e-15).
+        assert!(summary["energy_error_relative"].as_f64().unwrap().abs() < 1e-8);
+        let _ = r;
+        let _ = std::fs::remove_dir_all(&out);
+    }
 }

@@ -347,6 +347,10 @@ pub struct Scene {
     /// `[sph]`: options of the SPH formulations.
     #[serde(default)]
     pub sph: SphSpec,
+    /// `[fsisph]`: the FSISPH preset and any option overrides (used when the formulation is
+    /// `fsisph`).
+    #[serde(default)]
+    pub fsisph: FsisphSpec,
     /// `[integrator]`.
     #[serde(default)]
     pub integrator: IntegratorSpec,
@@ -516,6 +520,34 @@ impl Default for SphSpec {
         Self {
             grad_h: true,
             xsph: 0.0,
+        }
+    }
+}
+
+/// `[fsisph]`: a named preset (`fsisph-hllc`, the reference code's current choices, default;
+/// or `fsisph-paper`, the paper's) and an optional `options` table whose keys override the
+/// preset's (the option names of `fsisph_hydro::FsisphConfig`, e.g.
+/// `options = { energy_partition = "paper-fij" }`); unknown option keys are errors.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FsisphSpec {
+    /// Preset name.
+    #[serde(default = "d_fsisph_preset")]
+    pub preset: String,
+    /// Overrides of the preset's options.
+    #[serde(default)]
+    pub options: toml::Table,
+}
+
+fn d_fsisph_preset() -> String {
+    "fsisph-hllc".to_string()
+}
+
+impl Default for FsisphSpec {
+    fn default() -> Self {
+        Self {
+            preset: d_fsisph_preset(),
+            options: toml::Table::new(),
         }
     }
 }
