@@ -18,7 +18,7 @@ use crate::fsisph::kinematics::{
     KinAcc, finish_kinematics, lag_promote, restore_tensors, save_tensors, summation_density,
 };
 use crate::smoothing::{IdealH, SmoothingConfig};
-use crate::sph::particle_dt_vote;
+use crate::sph::dt_vote_all;
 use crate::viscosity::{ArtificialViscosity, ViscosityPair, balsara};
 use rayon::prelude::*;
 use sph_core::{Dim, Dimension, Tensor, Vector};
@@ -361,13 +361,6 @@ where
         derivs: &Derivatives<D>,
         cfl: f64,
     ) -> DtVote {
-        let part = sys.particles;
-        let n_per_h = self.config.smoothing.n_per_h;
-        let mut v = (0..sys.n_real)
-            .into_par_iter()
-            .map(|i| particle_dt_vote(i, part.h()[i] / n_per_h, thermo, part.rho()[i], derivs))
-            .reduce(DtVote::unconstrained, DtVote::min);
-        v.dt *= cfl;
-        v
+        dt_vote_all(sys, thermo, derivs, self.config.smoothing.n_per_h, cfl)
     }
 }

@@ -917,22 +917,28 @@ where
         derivs: &Derivatives<D>,
         cfl: f64,
     ) -> DtVote {
-        let part = sys.particles;
-        let n_per_h = self.config.smoothing.n_per_h;
-        (0..sys.n_real)
-            .into_par_iter()
-            .with_min_len(BLOCK)
-            .map(|i| particle_dt_vote(i, part.h()[i] / n_per_h, thermo, part.rho()[i], derivs))
-            .reduce(DtVote::unconstrained, DtVote::min)
-            .scaled(cfl)
+        dt_vote_all(sys, thermo, derivs, self.config.smoothing.n_per_h, cfl)
     }
 }
 
-impl DtVote {
-    fn scaled(mut self, cfl: f64) -> Self {
-        self.dt *= cfl;
-        self
-    }
+/// The smallest [`particle_dt_vote`] over the real particles, times `cfl`: the time-step vote
+/// every formulation shares (ℓ = h/n_perh). `min` is exact in any order, and ties go to the
+/// lower index, so the vote does not depend on the thread count.
+pub fn dt_vote_all<const D: usize>(
+    sys: &HydroSystem<'_, D>,
+    thermo: &Thermo,
+    derivs: &Derivatives<D>,
+    n_per_h: f64,
+    cfl: f64,
+) -> DtVote {
+    let part = sys.particles;
+    let mut v = (0..sys.n_real)
+        .into_par_iter()
+        .with_min_len(BLOCK)
+        .map(|i| particle_dt_vote(i, part.h()[i] / n_per_h, thermo, part.rho()[i], derivs))
+        .reduce(DtVote::unconstrained, DtVote::min);
+    v.dt *= cfl;
+    v
 }
 
 /// The per-particle time-step criteria of spec §4.3 with length ℓ = h/n_perh: sound speed

@@ -29,7 +29,7 @@ use crate::error::HydroError;
 use crate::formulation::{Derivatives, DtVote, Formulation, HydroSystem, Thermo};
 use crate::material::evaluate_eos;
 use crate::smoothing::IdealH;
-use crate::sph::particle_dt_vote;
+use crate::sph::dt_vote_all;
 use crate::viscosity::{ArtificialViscosity, ViscosityPair, balsara};
 use interface::{
     ConditionKind, InterfaceCondition, InterfaceMethod, InterfacePair, InterfaceState, NoSlip,
@@ -990,13 +990,7 @@ where
         derivs: &Derivatives<D>,
         cfl: f64,
     ) -> DtVote {
-        let part = sys.particles;
-        let n_per_h = self.config.smoothing.n_per_h;
-        let mut v = (0..sys.n_real)
-            .into_par_iter()
-            .map(|i| particle_dt_vote(i, part.h()[i] / n_per_h, thermo, part.rho()[i], derivs))
-            .reduce(DtVote::unconstrained, DtVote::min);
-        v.dt *= cfl;
+        let v = dt_vote_all(sys, thermo, derivs, self.config.smoothing.n_per_h, cfl);
         if v.dt.is_finite() {
             self.set_step_hint(v.dt);
         }
