@@ -5,12 +5,12 @@ use fsisph_hydro::{
     AnyViscosity, ClassicSph, Formulation, Fsisph, FsisphConfig, LimitedMonaghanGingold,
     MonaghanGingold, Psph, PsphConfig, SphConfig,
 };
-use sph_analysis::norms::{integral_norms, mean_norms};
+use sph_analysis::norms::{spheral_gridpnorm, mean_norms};
 use sph_analysis::riemann::{GasState, solve};
 use sph_core::{Dim, Dimension, MaterialId, ParticleInit, Particles, Vector};
 use sph_eos::GammaLawGas;
 use sph_integrators::{IntegratorConfig, ReflectingWall, Simulation, WallSide};
-use sph_kernels::WendlandC4;
+use sph_kernels::KernelKind;
 use sph_neighbors::{CellList, Domain};
 use std::sync::Arc;
 
@@ -53,27 +53,31 @@ pub fn viscosity(n_per_h: f64) -> AnyViscosity {
 /// its size does not matter: one per simulation).
 #[allow(clippy::large_enum_variant)]
 pub enum AnyForm<const D: usize> {
-    Sph(ClassicSph<D, WendlandC4, AnyViscosity>),
-    Psph(Psph<D, WendlandC4, AnyViscosity>),
-    Fsisph(Fsisph<D, WendlandC4, AnyViscosity>),
+    Sph(ClassicSph<D, KernelKind, AnyViscosity>),
+    Psph(Psph<D, KernelKind, AnyViscosity>),
+    Fsisph(Fsisph<D, KernelKind, AnyViscosity>),
 }
 
 impl<const D: usize> AnyForm<D>
 where
     Dim<D>: Dimension<D>,
-    WendlandC4: sph_kernels::Kernel<D>,
+    KernelKind: sph_kernels::Kernel<D>,
 {
     pub fn new(form: Form, n_per_h: f64, q: AnyViscosity) -> Self {
+        Self::with_kernel(form, KernelKind::WendlandC4, n_per_h, q)
+    }
+
+    pub fn with_kernel(form: Form, kernel: KernelKind, n_per_h: f64, q: AnyViscosity) -> Self {
         match form {
             Form::Sph => {
                 let mut c = SphConfig::default();
                 c.smoothing.n_per_h = n_per_h;
-                AnyForm::Sph(ClassicSph::new(WendlandC4, q, c))
+                AnyForm::Sph(ClassicSph::new(kernel, q, c))
             }
             Form::Psph => {
                 let mut c = PsphConfig::default();
                 c.smoothing.n_per_h = n_per_h;
-                AnyForm::Psph(Psph::new(WendlandC4, q, c))
+                AnyForm::Psph(Psph::new(kernel, q, c))
             }
             Form::FsisphPaper | Form::FsisphHllc => {
                 let mut c = if form == Form::FsisphPaper {
@@ -82,13 +86,13 @@ where
                     FsisphConfig::hllc()
                 };
                 c.smoothing.n_per_h = n_per_h;
-                AnyForm::Fsisph(Fsisph::new(WendlandC4, q, c).unwrap())
+                AnyForm::Fsisph(Fsisph::new(kernel, q, c).unwrap())
             }
         }
     }
 
     pub fn with_config(config: FsisphConfig, q: AnyViscosity) -> Self {
-        AnyForm::Fsisph(Fsisph::new(WendlandC4, q, config).unwrap())
+        AnyForm::Fsisph(Fsisph::new(KernelKind::WendlandC4, q, config).unwrap())
     }
 }
 
@@ -105,7 +109,7 @@ macro_rules! delegate {
 impl<const D: usize> Formulation<D> for AnyForm<D>
 where
     Dim<D>: Dimension<D>,
-    WendlandC4: sph_kernels::Kernel<D>,
+    KernelKind: sph_kernels::Kernel<D>,
 {
     fn name(&self) -> &'static str {
         delegate!(self, f => f.name())
@@ -268,7 +272,9 @@ pub fn run_sod(form: Form, n_left: usize) -> SodResult {
 /// Planar Noh (validation.md §3.2): x ∈ [0, 1], wall at 0, N particles, ρ = 1, v = −1,
 /// u ≈ 0 (P0 = 1e-6... here u = 1e-6/((γ−1)ρ)), γ = 5/3, t = 0.6; returns the integral L1(ρ) over
 /// [0.05, 0.35] against the analytic solution.
-pub fn run_noh(form: Form, n: usize, n_per_h: f64) -> f64 {
+/// Planar Noh (validation.md §3.2) with the given kernel, n_perh and limited-viscosity
+/// coefficients; returns L1(ρ) in the reference code's windowed-mean norm over [0.05, 0.35].
+pub fn run_noh(form: Form, n: usize, kernel: KernelKind, n_per_h: f64, c_l: f64, c_q: f64) -> f64 {
     let gamma = 5.0 / 3.0;
     let mut materials = Materials::new();
     materials.add("gas", gas(gamma)).unwrap();
@@ -285,7 +291,11 @@ pub fn run_noh(form: Form, n: usize, n_per_h: f64) -> f64 {
             material: MaterialId(0),
         });
     }
-    let f = AnyForm::new(form, n_per_h, viscosity(n_per_h));
+    let q = AnyViscosity::Limited(LimitedMonaghanGingold::new(
+        MonaghanGingold { c_l, c_q, balsara: false, epsilon2: 1e-2 },
+        n_per_h,
+    ));
+    let f = AnyForm::with_kernel(form, kernel, n_per_h, q);
     let mut sim = Simulation::new(
         p,
         materials,
@@ -313,7 +323,7 @@ pub fn run_noh(form: Form, n: usize, n_per_h: f64) -> f64 {
         .iter()
         .map(|&xi| if xi < xs { 4.0 } else { 1.0 })
         .collect();
-    integral_norms(&x, parts.rho(), &exact, 0.05, 0.35)
+    spheral_gridpnorm(&x, parts.rho(), &exact, 0.05, 0.35)
         .unwrap()
         .l1
 }
@@ -323,7 +333,7 @@ pub fn run_noh(form: Form, n: usize, n_per_h: f64) -> f64 {
 pub fn formulation_pressure<const D: usize>(sim: &Sim<D>) -> Vec<f64>
 where
     Dim<D>: Dimension<D>,
-    WendlandC4: sph_kernels::Kernel<D>,
+    KernelKind: sph_kernels::Kernel<D>,
 {
     let n = sim.n_real();
     match sim.formulation() {
