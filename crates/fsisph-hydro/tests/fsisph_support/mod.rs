@@ -5,7 +5,7 @@ use fsisph_hydro::{
     AnyViscosity, ClassicSph, Formulation, Fsisph, FsisphConfig, LimitedMonaghanGingold,
     MonaghanGingold, Psph, PsphConfig, SphConfig,
 };
-use sph_analysis::norms::{spheral_gridpnorm, mean_norms};
+use sph_analysis::norms::{mean_norms, spheral_gridpnorm};
 use sph_analysis::riemann::{GasState, solve};
 use sph_core::{Dim, Dimension, MaterialId, ParticleInit, Particles, Vector};
 use sph_eos::GammaLawGas;
@@ -292,7 +292,12 @@ pub fn run_noh(form: Form, n: usize, kernel: KernelKind, n_per_h: f64, c_l: f64,
         });
     }
     let q = AnyViscosity::Limited(LimitedMonaghanGingold::new(
-        MonaghanGingold { c_l, c_q, balsara: false, epsilon2: 1e-2 },
+        MonaghanGingold {
+            c_l,
+            c_q,
+            balsara: false,
+            epsilon2: 1e-2,
+        },
         n_per_h,
     ));
     let f = AnyForm::with_kernel(form, kernel, n_per_h, q);
