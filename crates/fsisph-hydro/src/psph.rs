@@ -177,6 +177,28 @@ where
     }
 }
 
+impl<const D: usize, K: Kernel<D>, Q: ArtificialViscosity<D>> Psph<D, K, Q>
+where
+    Dim<D>: Dimension<D>,
+{
+    /// Promote the last evaluation's velocity gradient to the viscosity's copy (spec §2.2) and
+    /// compute the Balsara factors from it.
+    fn promote_velocity_gradient(&mut self, sys: &HydroSystem<'_, D>, thermo: &Thermo) {
+        lag_promote(sys, &mut self.grad_v_lag, &mut self.grad_v_next);
+        let n = sys.particles.len();
+        self.balsara.resize(n, 1.0);
+        if self.viscosity.uses_balsara() {
+            let eps2 = self.viscosity.epsilon2();
+            let gv = &self.grad_v_lag;
+            let c = &thermo.sound_speed;
+            let h = sys.particles.h();
+            crate::engine::par_fill(&mut self.balsara, |i| balsara(&gv[i], c[i], h[i], eps2));
+        } else {
+            self.balsara.iter_mut().for_each(|b| *b = 1.0);
+        }
+    }
+}
+
 impl<const D: usize, K: Kernel<D>, Q: ArtificialViscosity<D>> Formulation<D> for Psph<D, K, Q>
 where
     Dim<D>: Dimension<D>,
@@ -256,16 +278,16 @@ where
             thermo.sound_speed[i] = ((g + 1.0) * g * u[i].max(0.0)).sqrt();
         }
         crate::material::check_finite(part, sys.materials, "pressure", &thermo.pressure[..n_real])?;
-        lag_promote(sys, &mut self.grad_v_lag, &mut self.grad_v_next);
+        // Size the viscosity's lagged fields to the current particles, ghosts as copies of
+        // their owners (idempotent). The promotion of the last evaluation's gradient happens
+        // at the start of `evaluate`, so that every pass until then (a leapfrog kick's
+        // compatible pass, however often the integrator refreshes these fields) sees exactly
+        // what the last evaluation used — which a bitwise restart needs.
+        let _ = h;
+        self.grad_v_lag.resize(n, Tensor::<D>::zeros());
+        sys.ghosts.copy_tensor(n_real, &mut self.grad_v_lag);
         self.balsara.resize(n, 1.0);
-        if self.viscosity.uses_balsara() {
-            let eps2 = self.viscosity.epsilon2();
-            let gv = &self.grad_v_lag;
-            let c = &thermo.sound_speed;
-            crate::engine::par_fill(&mut self.balsara, |i| balsara(&gv[i], c[i], h[i], eps2));
-        } else {
-            self.balsara.iter_mut().for_each(|b| *b = 1.0);
-        }
+        sys.ghosts.copy_scalar(n_real, &mut self.balsara);
         Ok(())
     }
 
@@ -279,6 +301,7 @@ where
         if out.len() != n_real {
             *out = Derivatives::zeros(n_real);
         }
+        self.promote_velocity_gradient(sys, thermo);
         let geo = PairGeometry::of(sys, &self.kernel);
         let mass = sys.particles.mass();
         let this = &*self;
@@ -344,13 +367,44 @@ where
     }
 
     fn save_state(&self) -> Vec<f64> {
-        save_tensors(&[&self.grad_v_lag, &self.grad_v_next])
+        // [lagged tensors..., balsara...]: the Balsara factors are computed at the start of an
+        // evaluation and read by the compatible passes after it.
+        let mut out = save_tensors(&[&self.grad_v_lag, &self.grad_v_next]);
+        out.push(self.balsara.len() as f64);
+        out.extend_from_slice(&self.balsara);
+        out
     }
 
     fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError> {
-        let mut v = restore_tensors::<D>(data, 2)?;
+        self.balsara.clear();
+        if data.is_empty() {
+            self.grad_v_lag.clear();
+            self.grad_v_next.clear();
+            return Ok(());
+        }
+        let bad = || HydroError::OutOfRange {
+            key: "formulation state",
+            value: data.len() as f64,
+            allowed: "the layout written by save_state",
+        };
+        // Split off the trailing [n_balsara, balsara...] block.
+        let dd = (D * D) as f64;
+        let tensor_len = if data.len() >= 3 {
+            1 + 2 + ((data[1] + data[2]) * dd) as usize
+        } else {
+            return Err(bad());
+        };
+        if data.len() < tensor_len + 1 {
+            return Err(bad());
+        }
+        let n_bal = data[tensor_len] as usize;
+        if data.len() != tensor_len + 1 + n_bal {
+            return Err(bad());
+        }
+        let mut v = restore_tensors::<D>(&data[..tensor_len], 2)?;
         self.grad_v_next = v.pop().unwrap_or_default();
         self.grad_v_lag = v.pop().unwrap_or_default();
+        self.balsara.extend_from_slice(&data[tensor_len + 1..]);
         Ok(())
     }
 

@@ -7,11 +7,46 @@ use sph_integrators::{IntegratorConfig, IntegratorKind, Simulation};
 use sph_kernels::KernelKind;
 use sph_neighbors::{CellList, Domain};
 
-type Sim = Simulation<2, ClassicSph<2, KernelKind, AnyViscosity>, CellList>;
+type Sim = Simulation<2, Box<dyn fsisph_hydro::Formulation<2>>, CellList>;
+
+/// The formulations under test: classic SPH, PSPH and both FSISPH presets, behind one box.
+fn formulation(name: &str) -> Box<dyn fsisph_hydro::Formulation<2>> {
+    let sph: ClassicSph<2, KernelKind, AnyViscosity> = common::sph::<2>(4.0);
+    let q = fsisph_hydro::AnyViscosity::Limited(fsisph_hydro::LimitedMonaghanGingold::new(
+        fsisph_hydro::MonaghanGingold {
+            c_l: 1.0,
+            c_q: 2.0,
+            balsara: true,
+            epsilon2: 1e-2,
+        },
+        4.0,
+    ));
+    let smoothing = fsisph_hydro::SmoothingConfig {
+        n_per_h: 4.0,
+        ..Default::default()
+    };
+    match name {
+        "sph" => Box::new(sph),
+        "psph" => Box::new(fsisph_hydro::Psph::<2, _, _>::new(
+            KernelKind::WendlandC4,
+            q,
+            fsisph_hydro::PsphConfig { smoothing },
+        )),
+        preset => {
+            let mut cfg = fsisph_hydro::FsisphConfig::preset(preset).unwrap();
+            cfg.smoothing = smoothing;
+            Box::new(fsisph_hydro::Fsisph::<2, _, _>::new(KernelKind::WendlandC4, q, cfg).unwrap())
+        }
+    }
+}
 
 /// A periodic 2-D gas with a density wave and a random-looking (deterministic) velocity field:
 /// shocks form quickly, so viscosity, limiter and h update all act.
 fn periodic_scene(n: usize, kind: IntegratorKind) -> Sim {
+    periodic_scene_with(n, kind, "sph")
+}
+
+fn periodic_scene_with(n: usize, kind: IntegratorKind, form: &str) -> Sim {
     let gamma = 5.0 / 3.0;
     let dx = 1.0 / n as f64;
     let mut p = Particles::<2>::new();
@@ -43,7 +78,7 @@ fn periodic_scene(n: usize, kind: IntegratorKind) -> Sim {
         p,
         common::gas(gamma),
         domain,
-        common::sph::<2>(4.0),
+        formulation(form),
         CellList::default(),
         cfg,
     )
@@ -116,42 +151,49 @@ fn state_bits(sim: &Sim) -> Vec<u64> {
     out
 }
 
+const FORMULATIONS: [&str; 4] = ["sph", "psph", "fsisph-hllc", "fsisph-paper"];
+
 #[test]
 fn results_do_not_depend_on_the_thread_count() {
-    for kind in [IntegratorKind::Rk2, IntegratorKind::LeapfrogKdk] {
-        let run = |threads: usize| {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            pool.install(|| {
-                let mut sim = periodic_scene(16, kind);
-                run_steps(&mut sim, 60);
-                state_bits(&sim)
-            })
-        };
-        assert_eq!(run(1), run(2), "{kind:?}: 1 and 2 threads differ");
-        assert_eq!(run(1), run(3), "{kind:?}: 1 and 3 threads differ");
+    for form in FORMULATIONS {
+        for kind in [IntegratorKind::Rk2, IntegratorKind::LeapfrogKdk] {
+            let run = |threads: usize| {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                pool.install(|| {
+                    let mut sim = periodic_scene_with(12, kind, form);
+                    run_steps(&mut sim, 40);
+                    state_bits(&sim)
+                })
+            };
+            let one = run(1);
+            assert_eq!(one, run(2), "{form} {kind:?}: 1 and 2 threads differ");
+            assert_eq!(one, run(3), "{form} {kind:?}: 1 and 3 threads differ");
+        }
     }
 }
 
 #[test]
 fn a_restarted_run_equals_the_uninterrupted_one() {
-    for kind in [IntegratorKind::Rk2, IntegratorKind::LeapfrogKdk] {
-        let mut full = periodic_scene(16, kind);
-        run_steps(&mut full, 80);
-        let mut first = periodic_scene(16, kind);
-        run_steps(&mut first, 37);
-        let (particles, state) = first.checkpoint();
-        // A fresh simulation built from the same scene, restored from the checkpoint.
-        let mut resumed = periodic_scene(16, kind);
-        resumed.restore(particles, state).unwrap();
-        run_steps(&mut resumed, 43);
-        assert_eq!(
-            state_bits(&full),
-            state_bits(&resumed),
-            "{kind:?}: restart differs"
-        );
-        assert_eq!(full.steps(), resumed.steps());
+    for form in FORMULATIONS {
+        for kind in [IntegratorKind::Rk2, IntegratorKind::LeapfrogKdk] {
+            let mut full = periodic_scene_with(12, kind, form);
+            run_steps(&mut full, 40);
+            let mut first = periodic_scene_with(12, kind, form);
+            run_steps(&mut first, 17);
+            let (particles, state) = first.checkpoint();
+            // A fresh simulation built from the same scene, restored from the checkpoint.
+            let mut resumed = periodic_scene_with(12, kind, form);
+            resumed.restore(particles, state).unwrap();
+            run_steps(&mut resumed, 23);
+            assert_eq!(
+                state_bits(&full),
+                state_bits(&resumed),
+                "{form} {kind:?}: restart differs"
+            );
+            assert_eq!(full.steps(), resumed.steps());
+        }
     }
 }

@@ -546,6 +546,54 @@ where
     }
 }
 
+impl<const D: usize, K: Kernel<D>, Q: ArtificialViscosity<D>> Fsisph<D, K, Q>
+where
+    Dim<D>: Dimension<D>,
+{
+    /// The lagged fields of the last evaluation (spec §1.2: interface fields lag by one
+    /// evaluation; §2.2 for the viscosity's gradient): with `promote`, the last evaluation's
+    /// fields become the current copies (at the start of an evaluation); always, the copies
+    /// are sized to the particles with ghosts as copies of their owners and the Balsara
+    /// factors follow from the current gradient copy.
+    fn lagged_fields(&mut self, sys: &HydroSystem<'_, D>, thermo: &Thermo, promote: bool) {
+        let n_real = sys.n_real;
+        let n = sys.particles.len();
+        let h = sys.particles.h();
+        if promote {
+            lag_promote(sys, &mut self.grad_v_lag, &mut self.grad_v_next);
+        } else {
+            self.grad_v_lag.resize(n, Tensor::<D>::zeros());
+            sys.ghosts.copy_tensor(n_real, &mut self.grad_v_lag);
+        }
+        for (lag, next) in [
+            (&mut self.normal_lag, &mut self.normal_next),
+            (&mut self.grad_p_lag, &mut self.grad_p_next),
+        ] {
+            if promote && next.len() == n_real {
+                std::mem::swap(lag, next);
+                next.clear();
+            }
+            lag.resize(n, Vector::<D>::zeros());
+            sys.ghosts.copy_vector(n_real, lag);
+        }
+        if promote && self.smooth_next.len() == n_real {
+            std::mem::swap(&mut self.smooth_lag, &mut self.smooth_next);
+            self.smooth_next.clear();
+        }
+        self.smooth_lag.resize(n, 0.0);
+        sys.ghosts.copy_scalar(n_real, &mut self.smooth_lag);
+        self.balsara.resize(n, 1.0);
+        if self.viscosity.uses_balsara() {
+            let eps2 = self.viscosity.epsilon2();
+            let gv = &self.grad_v_lag;
+            let c = &thermo.sound_speed;
+            par_fill(&mut self.balsara, |i| balsara(&gv[i], c[i], h[i], eps2));
+        } else {
+            self.balsara.iter_mut().for_each(|b| *b = 1.0);
+        }
+    }
+}
+
 impl<const D: usize, K: Kernel<D>, Q: ArtificialViscosity<D>> Formulation<D> for Fsisph<D, K, Q>
 where
     Dim<D>: Dimension<D>,
@@ -582,7 +630,7 @@ where
             &mut thermo.sound_speed,
         )?;
         let part = sys.particles;
-        let (rho, u, mat, h) = (part.rho(), part.u(), part.material(), part.h());
+        let (rho, u, mat) = (part.rho(), part.u(), part.material());
         let mats: Vec<&crate::material::Material> =
             sys.materials.iter().map(|(_, _, m)| m).collect();
         self.strength = part.has_strength() && self.solid.iter().any(|&s| s);
@@ -618,35 +666,10 @@ where
         }
         let first = mat[..n_real].first().copied();
         self.multi = mat[..n_real].iter().any(|&m| Some(m) != first);
-        // Lagged fields of the last evaluation (spec §1.2: interface fields lag by one
-        // evaluation; §2.2 for the viscosity's gradient).
-        lag_promote(sys, &mut self.grad_v_lag, &mut self.grad_v_next);
-        for (lag, next) in [
-            (&mut self.normal_lag, &mut self.normal_next),
-            (&mut self.grad_p_lag, &mut self.grad_p_next),
-        ] {
-            if next.len() == n_real {
-                std::mem::swap(lag, next);
-                next.clear();
-            }
-            lag.resize(n, Vector::<D>::zeros());
-            sys.ghosts.copy_vector(n_real, lag);
-        }
-        if self.smooth_next.len() == n_real {
-            std::mem::swap(&mut self.smooth_lag, &mut self.smooth_next);
-            self.smooth_next.clear();
-        }
-        self.smooth_lag.resize(n, 0.0);
-        sys.ghosts.copy_scalar(n_real, &mut self.smooth_lag);
-        self.balsara.resize(n, 1.0);
-        if self.viscosity.uses_balsara() {
-            let eps2 = self.viscosity.epsilon2();
-            let gv = &self.grad_v_lag;
-            let c = &thermo.sound_speed;
-            par_fill(&mut self.balsara, |i| balsara(&gv[i], c[i], h[i], eps2));
-        } else {
-            self.balsara.iter_mut().for_each(|b| *b = 1.0);
-        }
+        // Size the lagged fields to the current particles (ghosts as owner copies) without
+        // promoting: promotion happens at the start of `evaluate`, so the passes before it see
+        // exactly what the last evaluation used, however often these fields are refreshed.
+        self.lagged_fields(sys, thermo, false);
         Ok(())
     }
 
@@ -656,6 +679,7 @@ where
         thermo: &Thermo,
         out: &mut Derivatives<D>,
     ) -> Result<(), HydroError> {
+        self.lagged_fields(sys, thermo, true);
         let n_real = sys.n_real;
         let n = sys.particles.len();
         if out.len() != n_real {
@@ -908,6 +932,12 @@ where
             out.push(s.len() as f64);
             out.extend_from_slice(s);
         }
+        // The half-step velocities of the last evaluation (eq. 10): the compatible passes
+        // after it (a leapfrog kick after a restart) read them.
+        out.push(self.v_loop.len() as f64);
+        for x in &self.v_loop {
+            out.extend_from_slice(x.as_slice());
+        }
         out
     }
 
@@ -926,6 +956,7 @@ where
             }
             self.smooth_lag.clear();
             self.smooth_next.clear();
+            self.v_loop.clear();
             return Ok(());
         }
         let bad = || HydroError::OutOfRange {
@@ -969,9 +1000,11 @@ where
         };
         let smooth_lag = take_s(&mut rest)?;
         let smooth_next = take_s(&mut rest)?;
+        let v_loop = take_vecs(&mut rest)?;
         if !rest.is_empty() {
             return Err(bad());
         }
+        self.v_loop = v_loop;
         self.grad_v_next = t.pop().unwrap_or_default();
         self.grad_v_lag = t.pop().unwrap_or_default();
         self.normal_lag = normal_lag;
