@@ -61,5 +61,5 @@ pub use smoothing::{IdealH, SmoothingConfig};
 pub use sph::{ClassicSph, DensitySum, SphConfig, dt_vote_all, particle_dt_vote};
 pub use viscosity::{
     AnyViscosity, ArtificialViscosity, LimitedMonaghanGingold, MonaghanGingold, ViscosityPair,
-    ViscousTerms, balsara, curl_magnitude,
+    ViscousTerms, balsara, balsara_factors, curl_magnitude,
 };

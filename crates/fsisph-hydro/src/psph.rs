@@ -19,7 +19,7 @@ use crate::fsisph::kinematics::{
 };
 use crate::smoothing::{IdealH, SmoothingConfig};
 use crate::sph::dt_vote_all;
-use crate::viscosity::{ArtificialViscosity, ViscosityPair, balsara};
+use crate::viscosity::{ArtificialViscosity, ViscosityPair, balsara_factors};
 use rayon::prelude::*;
 use sph_core::{Dim, Dimension, Tensor, Vector};
 use sph_kernels::Kernel;
@@ -185,17 +185,13 @@ where
     /// compute the Balsara factors from it.
     fn promote_velocity_gradient(&mut self, sys: &HydroSystem<'_, D>, thermo: &Thermo) {
         lag_promote(sys, &mut self.grad_v_lag, &mut self.grad_v_next);
-        let n = sys.particles.len();
-        self.balsara.resize(n, 1.0);
-        if self.viscosity.uses_balsara() {
-            let eps2 = self.viscosity.epsilon2();
-            let gv = &self.grad_v_lag;
-            let c = &thermo.sound_speed;
-            let h = sys.particles.h();
-            crate::engine::par_fill(&mut self.balsara, |i| balsara(&gv[i], c[i], h[i], eps2));
-        } else {
-            self.balsara.iter_mut().for_each(|b| *b = 1.0);
-        }
+        balsara_factors(
+            &self.viscosity,
+            &self.grad_v_lag,
+            &thermo.sound_speed,
+            sys.particles.h(),
+            &mut self.balsara,
+        );
     }
 }
 

@@ -8,7 +8,7 @@ use crate::error::HydroError;
 use crate::formulation::{Derivatives, DtVote, Formulation, HydroSystem, Thermo, owen_weight};
 use crate::material::{DensityUpdate, evaluate_eos};
 use crate::smoothing::{IdealH, SmoothingConfig};
-use crate::viscosity::{ArtificialViscosity, ViscosityPair, ViscousTerms, balsara};
+use crate::viscosity::{ArtificialViscosity, ViscosityPair, ViscousTerms, balsara_factors};
 use rayon::prelude::*;
 use sph_core::{Dim, Dimension, Tensor, Vector};
 use sph_kernels::Kernel;
@@ -407,16 +407,13 @@ where
         }
         self.grad_v_lag.resize(n, Tensor::<D>::zeros());
         sys.ghosts.copy_tensor(sys.n_real, &mut self.grad_v_lag);
-        self.balsara.resize(n, 1.0);
-        if self.viscosity.uses_balsara() {
-            let eps2 = self.viscosity.epsilon2();
-            let h = sys.particles.h();
-            let gv = &self.grad_v_lag;
-            let c = &thermo.sound_speed;
-            par_fill(&mut self.balsara, |i| balsara(&gv[i], c[i], h[i], eps2));
-        } else {
-            self.balsara.iter_mut().for_each(|b| *b = 1.0);
-        }
+        balsara_factors(
+            &self.viscosity,
+            &self.grad_v_lag,
+            &thermo.sound_speed,
+            sys.particles.h(),
+            &mut self.balsara,
+        );
     }
 
     /// The compatible du/dt of the real particles in `block` (particles `i0..i0 + out.len()`),

@@ -274,6 +274,27 @@ where
     div / denom
 }
 
+/// Balsara factors of every particle (1 when the viscosity's switch is off), from the
+/// viscosity's velocity-gradient copy, the sound speeds and the smoothing lengths; `out` is
+/// resized to `h.len()`. The one place every formulation computes them.
+pub fn balsara_factors<const D: usize, Q: ArtificialViscosity<D>>(
+    viscosity: &Q,
+    grad_v: &[Tensor<D>],
+    c: &[f64],
+    h: &[f64],
+    out: &mut Vec<f64>,
+) where
+    Dim<D>: Dimension<D>,
+{
+    out.resize(h.len(), 1.0);
+    if viscosity.uses_balsara() {
+        let eps2 = viscosity.epsilon2();
+        crate::engine::par_fill(out, |i| balsara(&grad_v[i], c[i], h[i], eps2));
+    } else {
+        out.iter_mut().for_each(|b| *b = 1.0);
+    }
+}
+
 /// |∇×v| from (∇v)_ab = ∂v_a/∂x_b: 0 in 1-D, |∂v_y/∂x − ∂v_x/∂y| in 2-D, the vector norm in 3-D.
 pub fn curl_magnitude<const D: usize>(g: &Tensor<D>) -> f64 {
     match D {

@@ -1,5 +1,5 @@
 //! Sedov–Taylor blasts through the shipped scenes against the exact shock radius
-//! (validation.md §2.3). The full-resolution runs are `#[ignore]`d (minutes in a debug
+//! (validation.md §2.3). The full-resolution runs are ignored by default (minutes in a debug
 //! build); run them with
 //! `cargo test --release -p fsisph-runner --test sedov -- --ignored`.
 

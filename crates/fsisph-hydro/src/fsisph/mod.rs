@@ -24,13 +24,13 @@ pub use config::{
     PairCondition, ViscosityReduction,
 };
 
-use crate::engine::{Pair, PairGeometry, par_fill};
+use crate::engine::{Pair, PairGeometry};
 use crate::error::HydroError;
 use crate::formulation::{Derivatives, DtVote, Formulation, HydroSystem, Thermo};
 use crate::material::evaluate_eos;
 use crate::smoothing::IdealH;
 use crate::sph::dt_vote_all;
-use crate::viscosity::{ArtificialViscosity, ViscosityPair, balsara};
+use crate::viscosity::{ArtificialViscosity, ViscosityPair, balsara_factors};
 use interface::{
     ConditionKind, InterfaceCondition, InterfaceMethod, InterfacePair, InterfaceState, NoSlip,
     SideStress,
@@ -558,7 +558,6 @@ where
     fn lagged_fields(&mut self, sys: &HydroSystem<'_, D>, thermo: &Thermo, promote: bool) {
         let n_real = sys.n_real;
         let n = sys.particles.len();
-        let h = sys.particles.h();
         if promote {
             lag_promote(sys, &mut self.grad_v_lag, &mut self.grad_v_next);
         } else {
@@ -582,15 +581,13 @@ where
         }
         self.smooth_lag.resize(n, 0.0);
         sys.ghosts.copy_scalar(n_real, &mut self.smooth_lag);
-        self.balsara.resize(n, 1.0);
-        if self.viscosity.uses_balsara() {
-            let eps2 = self.viscosity.epsilon2();
-            let gv = &self.grad_v_lag;
-            let c = &thermo.sound_speed;
-            par_fill(&mut self.balsara, |i| balsara(&gv[i], c[i], h[i], eps2));
-        } else {
-            self.balsara.iter_mut().for_each(|b| *b = 1.0);
-        }
+        balsara_factors(
+            &self.viscosity,
+            &self.grad_v_lag,
+            &thermo.sound_speed,
+            sys.particles.h(),
+            &mut self.balsara,
+        );
     }
 }
 
