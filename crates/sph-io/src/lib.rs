@@ -86,12 +86,13 @@ pub use csv::{Column, FinalState, final_csv_header, write_csv, write_final_csv};
 pub use error::IoError;
 pub use image::RgbImage;
 pub use plot::{
-    EXACT_COLOUR, PARTICLE_COLOUR, PlotOptions, ProfilePlot, Series, plot_profile,
-    plot_time_series, render_profile, render_time_series, series_colour,
+    EXACT_COLOUR, PARTICLE_COLOUR, PlotOptions, ProfilePlot, Series, plot_profile, plot_profiles,
+    plot_time_series, render_profile, render_profiles, render_time_series, series_colour,
 };
 pub use render::{
     ColorMap, FieldGrid, GridSpec, MAX_PIXELS, Panel, PixelRect, RenderInfo, RenderOptions, Scale,
-    SphField, interpolate, render_field, render_panels, render_panels_image,
+    SphField, contour_pixels, draw_contour, interpolate, render_field, render_panels,
+    render_panels_image,
 };
 pub use summary::{RunSummary, read_summary, write_summary};
 pub use vtk::{Field, PvdCollection, PvdEntry, VTK_VERTEX, VtuSeries, write_vtu};

@@ -139,6 +139,45 @@ pub fn plot_profile(
     render_profile(plot, opts)?.write_png(path)
 }
 
+/// Draw several 1-D particle profiles on shared axes into memory: series `k` as points in
+/// [`series_colour`]`(k)` (e.g. one per hydro formulation), and the exact solution, if any,
+/// as a line in [`EXACT_COLOUR`] drawn first so that the particles stay visible over it.
+pub fn render_profiles(
+    series: &[Series<'_>],
+    exact: Option<Series<'_>>,
+    opts: &PlotOptions,
+) -> Result<RgbImage, IoError> {
+    if series.is_empty() {
+        return Err(IoError::invalid(
+            "series",
+            "empty; need at least one particle series",
+        ));
+    }
+    let mut all = Vec::new();
+    let mut items = Vec::new();
+    if let Some(e) = exact {
+        check_finite(e.points, e.label)?;
+        all.extend_from_slice(e.points);
+        items.push(Item::Line(e, EXACT_COLOUR));
+    }
+    for (k, s) in series.iter().enumerate() {
+        check_finite(s.points, s.label)?;
+        all.extend_from_slice(s.points);
+        items.push(Item::Points(*s, series_colour(k)));
+    }
+    draw(opts, &all, &items)
+}
+
+/// Write a multi-profile plot PNG ([`render_profiles`], atomically).
+pub fn plot_profiles(
+    path: impl AsRef<Path>,
+    series: &[Series<'_>],
+    exact: Option<Series<'_>>,
+    opts: &PlotOptions,
+) -> Result<(), IoError> {
+    render_profiles(series, exact, opts)?.write_png(path)
+}
+
 /// Draw a time-series plot (one line per series, with legend) into memory.
 pub fn render_time_series(series: &[Series<'_>], opts: &PlotOptions) -> Result<RgbImage, IoError> {
     if series.is_empty() {
@@ -479,6 +518,61 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn several_profiles_share_axes_with_the_exact_line() {
+        let d = TestDir::new("profiles");
+        let pts: Vec<Vec<(f64, f64)>> = (0..3)
+            .map(|k| {
+                (0..80)
+                    .map(|i| {
+                        let x = i as f64 / 79.0;
+                        (x, k as f64 + x)
+                    })
+                    .collect()
+            })
+            .collect();
+        let series: Vec<Series<'_>> = ["SPH", "PSPH", "FSISPH"]
+            .iter()
+            .zip(&pts)
+            .map(|(l, p)| Series {
+                label: l,
+                points: p,
+            })
+            .collect();
+        let exact = [(0.0, 0.5), (1.0, 3.5)];
+        let e = Series {
+            label: "exact",
+            points: &exact,
+        };
+        let opts = PlotOptions {
+            width: 600,
+            height: 400,
+            ..Default::default()
+        };
+        let p = d.path().join("profiles.png");
+        plot_profiles(&p, &series, Some(e), &opts).unwrap();
+        let img = decode(&std::fs::read(&p).unwrap());
+        assert_eq!((img.width(), img.height()), (600, 400));
+        for k in 0..3 {
+            assert!(count(&img, series_colour(k)) > 100, "series {k}");
+        }
+        assert!(count(&img, EXACT_COLOUR) > 100, "exact line");
+        let bare = render_profiles(&series, None, &opts).unwrap();
+        assert_eq!(count(&bare, EXACT_COLOUR), 0);
+        assert!(render_profiles(&[], Some(e), &opts).is_err());
+        let bad = [(0.0, f64::NAN)];
+        let err = render_profiles(
+            &[Series {
+                label: "nan",
+                points: &bad,
+            }],
+            None,
+            &opts,
+        )
+        .unwrap_err();
+        assert!(err.to_string().contains("series `nan` point 0"), "{err}");
     }
 
     #[test]

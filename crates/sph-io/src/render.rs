@@ -753,6 +753,65 @@ where
     ))
 }
 
+/// The pixels of `grid` on the `level` contour: covered pixels with value ≥ `level` that
+/// have a covered 4-neighbour below `level`, as `(ix, iy)` (row 0 at the top), in row order.
+///
+/// Marking only the high side gives a line one pixel wide that lies inside the region
+/// `A ≥ level`, so two adjacent regions never get a doubled line. Uncovered pixels (`None`)
+/// never count as a crossing: a free surface is not a contour.
+pub fn contour_pixels(grid: &FieldGrid, level: f64) -> Vec<(usize, usize)> {
+    let (nx, ny) = (grid.spec.nx, grid.spec.ny);
+    let below = |ix: usize, iy: usize| grid.get(ix, iy).is_some_and(|v| v < level);
+    let mut out = Vec::new();
+    for iy in 0..ny {
+        for ix in 0..nx {
+            if !grid.get(ix, iy).is_some_and(|v| v >= level) {
+                continue;
+            }
+            let crosses = (ix > 0 && below(ix - 1, iy))
+                || (ix + 1 < nx && below(ix + 1, iy))
+                || (iy > 0 && below(ix, iy - 1))
+                || (iy + 1 < ny && below(ix, iy + 1));
+            if crosses {
+                out.push((ix, iy));
+            }
+        }
+    }
+    out
+}
+
+/// Draw the `level` contour of `grid` ([`contour_pixels`]) in `colour` into the panel `rect`
+/// of `img` (e.g. a material boundary: the 0.5 contour of an interpolated material
+/// indicator, over a [`render_panels_image`] map, with `grid` interpolated on
+/// [`RenderInfo::grid`]). Returns the number of pixels drawn. Errors if the grid's size is
+/// not the panel's.
+pub fn draw_contour(
+    img: &mut RgbImage,
+    rect: &PixelRect,
+    grid: &FieldGrid,
+    level: f64,
+    colour: [u8; 3],
+) -> Result<usize, IoError> {
+    if grid.spec.nx != rect.width as usize || grid.spec.ny != rect.height as usize {
+        return Err(IoError::invalid(
+            "grid",
+            format!(
+                "{} × {} pixels, but the panel is {} × {}; interpolate on RenderInfo::grid",
+                grid.spec.nx, grid.spec.ny, rect.width, rect.height
+            ),
+        ));
+    }
+    let pixels = contour_pixels(grid, level);
+    for &(ix, iy) in &pixels {
+        img.set(
+            i64::from(rect.x) + ix as i64,
+            i64::from(rect.y) + iy as i64,
+            colour,
+        );
+    }
+    Ok(pixels.len())
+}
+
 pub(crate) fn draw_err<E: std::fmt::Display>(e: E) -> IoError {
     IoError::Draw(e.to_string())
 }
@@ -1321,6 +1380,47 @@ mod tests {
                 .count();
             assert!(dark > 20, "no title drawn ({dark} dark pixels)");
         }
+    }
+
+    #[test]
+    fn contour_of_a_step_indicator_is_one_vertical_line() {
+        // Indicator 1 for x < 0.5, 0 else: the 0.5 contour is the column of pixels just
+        // left of x = 0.5, one per row, and it is drawn only inside the panel.
+        let l = lattice2(24, 3.0, 0.0, 1.0);
+        let ind: Vec<f64> = l.pos.iter().map(|p| f64::from(p.x < 0.5)).collect();
+        let opts = RenderOptions {
+            width: 400,
+            height: 300,
+            ..Default::default()
+        };
+        let panels = [Panel {
+            label: "A",
+            field: l.field(&ind),
+        }];
+        let (mut img, info) = render_panels_image(&panels, &WendlandC4, &opts).unwrap();
+        let g = interpolate(&panels[0].field, &WendlandC4, &info.grid, true).unwrap();
+        let px = contour_pixels(&g, 0.5);
+        assert_eq!(px.len(), info.grid.ny, "one pixel per row");
+        for &(ix, _) in &px {
+            let (x, _) = info.grid.pixel_centre(ix, 0);
+            let dx = (info.grid.x_max - info.grid.x_min) / info.grid.nx as f64;
+            assert!(x < 0.5 && x > 0.5 - 2.0 * dx, "x = {x}");
+        }
+        let red = [255, 0, 0];
+        let n = draw_contour(&mut img, &info.panels[0], &g, 0.5, red).unwrap();
+        assert_eq!(n, px.len());
+        let r = info.panels[0];
+        let (ix, iy) = px[px.len() / 2];
+        assert_eq!(img.pixel(r.x + ix as u32, r.y + iy as u32), red);
+        let reds = img.data().chunks_exact(3).filter(|p| *p == red).count();
+        assert_eq!(reds, n);
+        // A uniform field has no contour; a grid of the wrong size is refused.
+        let ones = vec![1.0; l.pos.len()];
+        let g1 = interpolate(&l.field(&ones), &WendlandC4, &info.grid, true).unwrap();
+        assert!(contour_pixels(&g1, 0.5).is_empty());
+        let small = interpolate(&l.field(&ind), &WendlandC4, &unit_grid(8), true).unwrap();
+        let e = draw_contour(&mut img, &r, &small, 0.5, red).unwrap_err();
+        assert!(e.to_string().contains("RenderInfo::grid"), "{e}");
     }
 
     #[test]
