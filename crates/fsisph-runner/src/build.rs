@@ -2,11 +2,13 @@
 
 use crate::RunError;
 use crate::formulation::{DynFormulation, build_formulation};
+use crate::setup::{ResolvedSetup, resolve_setup};
 use fsisph_hydro::{DensityUpdate, Material, Materials};
 use sph_core::{Dim, Dimension, ParticleInit, Particles, Vector};
 use sph_eos::{EosRegistry, EquationOfState};
 use sph_integrators::{
-    ConstantGravity, IntegratorConfig, IntegratorKind, ReflectingWall, Simulation, WallSide,
+    ConstantGravity, Inflow, IntegratorConfig, IntegratorKind, Outflow, ReflectingWall, Simulation,
+    WallSide,
 };
 use sph_io::scene::{
     BoundarySpec, DensityName, IntegratorName, LatticeKind, Scene, ShapeSpec, SideName, SourceSpec,
@@ -89,6 +91,9 @@ where
     Dim<D>: Dimension<D>,
     KernelKind: Kernel<D>,
 {
+    if let Some(setup) = resolve_setup(scene, materials, file)? {
+        return setup_particles::<D>(scene, &setup, file);
+    }
     let mut particles = Particles::<D>::new();
     let shapes: Vec<Box<dyn Region<D>>> = scene
         .regions
@@ -211,6 +216,49 @@ where
     Ok(particles)
 }
 
+/// Vector<2> of a set-up as Vector<D> (set-ups are 2-D; validation enforces `scene.dim` = 2).
+fn from_2d<const D: usize>(v: &Vector<2>) -> Vector<D> {
+    let mut out = Vector::<D>::zeros();
+    for a in 0..D.min(2) {
+        out[a] = v[a];
+    }
+    out
+}
+
+fn require_2d<const D: usize>(file: &str) -> Result<(), RunError> {
+    if D == 2 {
+        Ok(())
+    } else {
+        Err(RunError::Setup {
+            file: file.to_string(),
+            key: "scene.dim".into(),
+            message: format!("= {D}; `[setup]` problems are 2-D (needs 2)"),
+        })
+    }
+}
+
+/// The particles of a `[setup]`: h = n_per_h × the local lattice spacing.
+fn setup_particles<const D: usize>(
+    scene: &Scene,
+    setup: &ResolvedSetup,
+    file: &str,
+) -> Result<Particles<D>, RunError> {
+    require_2d::<D>(file)?;
+    let mut particles = Particles::<D>::new();
+    for (p, u) in setup.setup.particles.iter().zip(&setup.u) {
+        particles.push(ParticleInit {
+            pos: from_2d::<D>(&p.pos),
+            vel: from_2d::<D>(&p.vel),
+            mass: p.mass,
+            rho: p.rho,
+            u: *u,
+            h: scene.kernel.n_per_h * p.spacing,
+            material: setup.materials[p.slot],
+        });
+    }
+    Ok(particles)
+}
+
 /// Deposit an energy-point source: the k particles nearest to the centre (ties broken by
 /// index, so the choice is deterministic) share E with weights w_i = W(r_i, h_s),
 /// h_s = 2 r_k / extent (so the k-th particle sits at half the support and every chosen
@@ -302,11 +350,24 @@ where
 {
     let formulation = build_formulation::<D>(scene, file)?;
     let materials = build_materials(scene, file)?;
-    let particles = build_particles::<D>(scene, &materials, file)?;
+    let setup = resolve_setup(scene, &materials, file)?;
+    let (particles, domain) = match &setup {
+        Some(s) => {
+            let p = setup_particles::<D>(scene, s, file)?;
+            let mut periodic = [false; D];
+            periodic.copy_from_slice(&s.setup.periodic[..D]);
+            let domain = Domain::new(from_2d(&s.setup.lo), from_2d(&s.setup.hi), periodic);
+            (p, domain)
+        }
+        None => (
+            build_particles::<D>(scene, &materials, file)?,
+            build_domain::<D>(scene),
+        ),
+    };
     let mut sim = Simulation::new(
         particles,
         materials,
-        build_domain::<D>(scene),
+        domain,
         formulation,
         CellList::default(),
         integrator_config(scene),
@@ -334,5 +395,69 @@ where
     if let Some(g) = &scene.gravity {
         sim.add_body_force(Box::new(ConstantGravity::<D> { g: vec_d(&g.g) }));
     }
+    if let Some(s) = &setup {
+        add_setup_packages(&mut sim, scene, s);
+    }
     Ok(sim)
+}
+
+/// Walls, inflow, outflow and gravity of a `[setup]`. Buffers are one support radius (the
+/// largest h of the set-up × the kernel extent), so particles next to an open plane keep a
+/// full kernel of neighbours.
+fn add_setup_packages<const D: usize>(sim: &mut Sim<D>, scene: &Scene, s: &ResolvedSetup)
+where
+    Dim<D>: Dimension<D>,
+    KernelKind: Kernel<D>,
+{
+    let setup = &s.setup;
+    for w in &setup.walls {
+        sim.add_wall(ReflectingWall {
+            axis: w.axis,
+            position: w.position,
+            side: if w.fluid_above {
+                WallSide::Lower
+            } else {
+                WallSide::Upper
+            },
+        });
+    }
+    let h_max = setup
+        .particles
+        .iter()
+        .map(|p| p.spacing)
+        .fold(0.0, f64::max)
+        * scene.kernel.n_per_h;
+    let support = Kernel::<D>::extent(&scene.kernel.kind) * h_max;
+    if let (Some(f), Some(u)) = (&setup.inflow, s.inflow_u) {
+        sim.add_inflow(Inflow {
+            axis: 0,
+            position: f.position,
+            side: WallSide::Lower,
+            buffer: support,
+            spacing: f.spacing,
+            layer: f
+                .layer
+                .iter()
+                .map(|y| from_2d::<D>(&Vector::<2>::new(0.0, *y)))
+                .collect(),
+            rho: f.rho,
+            u,
+            speed: f.speed,
+            mass: f.mass,
+            h: scene.kernel.n_per_h * f.spacing,
+            material: s.materials[f.slot],
+            upstream: f.position,
+        });
+    }
+    if let Some(x) = setup.outflow {
+        sim.add_outflow(Outflow {
+            axis: 0,
+            position: x,
+            side: WallSide::Upper,
+            buffer: support,
+        });
+    }
+    if let Some(g) = &setup.gravity {
+        sim.add_body_force(Box::new(ConstantGravity::<D> { g: from_2d(g) }));
+    }
 }

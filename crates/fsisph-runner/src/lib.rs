@@ -68,16 +68,19 @@
 #![deny(missing_docs)]
 
 mod build;
+mod diagnostics;
 mod error;
 mod exact;
 mod formulation;
 mod output;
 mod run;
 mod scenes;
+mod setup;
 
 pub use build::{
     Sim, build_domain, build_materials, build_particles, build_simulation, integrator_config,
 };
+pub use diagnostics::{ProblemDiagnostics, write_diagnostics_csv};
 pub use error::RunError;
 pub use exact::{Computed, Exact, ExactState, curve, l1_errors};
 pub use formulation::{DynFormulation, build_formulation, viscosity};
@@ -87,3 +90,4 @@ pub use run::{
     RunReport, default_out_dir, render_file, resume, run,
 };
 pub use scenes::{SceneEntry, find_scene_dir, list_scenes};
+pub use setup::{ResolvedSetup, resolve_setup};

@@ -3,8 +3,10 @@
 
 use crate::RunError;
 use crate::build::{Sim, build_simulation};
+use crate::diagnostics::{ProblemDiagnostics, write_diagnostics_csv};
 use crate::exact::{Computed, Exact, curve, l1_errors};
 use crate::output::{StateColumns, render_state, write_state_csv, write_vtu_snapshot};
+use crate::setup::resolve_setup;
 use serde::{Deserialize, Serialize};
 use sph_core::{Dim, Dimension, Particles};
 use sph_integrators::IntegratorState;
@@ -100,6 +102,10 @@ pub struct Bookkeeping {
     pub next_snapshot: u64,
     /// Wall seconds of earlier sessions.
     pub wall_before: f64,
+    /// Index k of the next diagnostics sample (at k · diagnostics_every).
+    pub next_diagnostic: u64,
+    /// Diagnostics samples so far, each `[t, values...]` (rewritten to diagnostics.csv).
+    pub diagnostics: Vec<Vec<f64>>,
 }
 
 /// Everything a bitwise-identical resume needs.
@@ -247,6 +253,7 @@ struct Session<'a, const D: usize> {
     book: Bookkeeping,
     started: Instant,
     series: Option<VtuSeries>,
+    diag: Option<ProblemDiagnostics>,
 }
 
 impl<const D: usize> Session<'_, D>
@@ -306,6 +313,24 @@ where
         }
     }
 
+    /// Sample the problem's diagnostics now and rewrite diagnostics.csv.
+    fn sample_diagnostics(&mut self) -> Result<(), RunError> {
+        let Some(d) = &self.diag else {
+            return Ok(());
+        };
+        let p = self.sim.real_particles();
+        let (pr, _) = self.thermo()?;
+        let values = d
+            .sample(&p, &pr)
+            .map_err(|m| self.fail(format!("diagnostics: {m}")))?;
+        let mut row = vec![self.sim.time()];
+        row.extend(values);
+        self.book.diagnostics.push(row);
+        let path = self.out.join("diagnostics.csv");
+        write_diagnostics_csv(&path, d.names(), &self.book.diagnostics)?;
+        Ok(())
+    }
+
     fn snapshot(&mut self) -> Result<(), RunError> {
         let p = self.sim.real_particles();
         let (pr, cs) = self.thermo()?;
@@ -342,6 +367,10 @@ where
 {
     let file = source.file.as_str();
     let mut sim = build_simulation::<D>(scene, file)?;
+    let diag = match resolve_setup(scene, sim.materials(), file)? {
+        Some(setup) => ProblemDiagnostics::for_scene(scene, &setup),
+        None => None,
+    };
     let snap_dir = out.join("snapshots");
     std::fs::create_dir_all(&snap_dir).map_err(|e| RunError::Output {
         path: snap_dir.clone(),
@@ -371,6 +400,8 @@ where
                 m_sound0: sph_core::deterministic_sum(&m_sound),
                 next_snapshot: 1,
                 wall_before: 0.0,
+                next_diagnostic: 1,
+                diagnostics: Vec::new(),
             }
         }
     };
@@ -390,9 +421,11 @@ where
         book,
         started: Instant::now(),
         series,
+        diag,
     };
     if !resumed {
         s.snapshot()?;
+        s.sample_diagnostics()?;
     }
     let end = scene.scene.end_time;
     let every = scene.output.snapshot_every;
@@ -402,10 +435,22 @@ where
             .filter(|t| !reached(*t, end))
             .unwrap_or(end)
     };
+    // Diagnostics every `diagnostics_every` (default end/60) when the scene has a problem.
+    let diag_every = scene.output.diagnostics_every.unwrap_or(end / 60.0);
+    let has_diag = s.diag.is_some();
+    let diag_time = |k: u64| {
+        if !has_diag {
+            return f64::INFINITY;
+        }
+        let t = k as f64 * diag_every;
+        if reached(t, end) { end } else { t }
+    };
     let mut last_ck_step = s.sim.steps();
     let mut last_ck_wall = Instant::now();
     loop {
-        let target = snap_time(s.book.next_snapshot);
+        let snap_target = snap_time(s.book.next_snapshot);
+        let diag_target = diag_time(s.book.next_diagnostic);
+        let target = snap_target.min(diag_target);
         while !reached(s.sim.time(), target) {
             if opts.stop.as_ref().is_some_and(|f| f.load(Ordering::SeqCst)) {
                 let checkpoint = s.write_checkpoint()?;
@@ -443,11 +488,17 @@ where
                 last_ck_wall = Instant::now();
             }
         }
+        if reached(target, diag_target) {
+            s.sample_diagnostics()?;
+            s.book.next_diagnostic += 1;
+        }
         if reached(target, end) {
             break;
         }
-        s.snapshot()?;
-        s.book.next_snapshot += 1;
+        if reached(target, snap_target) {
+            s.snapshot()?;
+            s.book.next_snapshot += 1;
+        }
     }
     s.snapshot()?;
     finish(&mut s)

@@ -74,6 +74,7 @@
 #![forbid(unsafe_code)]
 
 pub mod conservation;
+pub mod diagnostics;
 mod error;
 pub mod noh;
 pub mod norms;
@@ -82,6 +83,10 @@ pub mod riemann;
 pub mod sedov;
 
 pub use conservation::{AngularMomentum, ConservationDrift, ConservationReport, ordered_sum};
+pub use diagnostics::{
+    centroid_and_extent, cloud_mass_fraction, exponential_growth_rate, front_pressure,
+    interface_mode_amplitude, kh_mode_amplitude, rt_fronts, vertical_kinetic_energy,
+};
 pub use error::AnalysisError;
 pub use noh::{NohSolution, NohState};
 pub use norms::{

@@ -372,6 +372,11 @@ pub struct Scene {
     /// `[output]`.
     #[serde(default)]
     pub output: OutputSpec,
+    /// `[setup]`: one of the built-in 2-D problems (paper §IV), which then provides the
+    /// particles, the domain, the boundaries and gravity (so `[[regions]]`, `[domain]`,
+    /// `[[boundaries]]` and `[gravity]` must be absent) and the problem's diagnostics.
+    #[serde(default)]
+    pub setup: Option<SetupSpec>,
     /// `[exact]`: the exact solution to compare with.
     #[serde(default)]
     pub exact: Option<ExactSpec>,
@@ -813,6 +818,10 @@ pub struct OutputSpec {
     /// Checkpoint every this many wall-clock seconds.
     #[serde(default)]
     pub checkpoint_wall_seconds: Option<f64>,
+    /// Simulated time between samples of the problem's diagnostics (`diagnostics.csv`;
+    /// scenes with a `[setup]` only; default end_time / 60).
+    #[serde(default)]
+    pub diagnostics_every: Option<f64>,
 }
 
 fn d_formats() -> Vec<Format> {
@@ -831,8 +840,176 @@ impl Default for OutputSpec {
             png: true,
             checkpoint_every: None,
             checkpoint_wall_seconds: None,
+            diagnostics_every: None,
         }
     }
+}
+
+/// `[setup]`: a built-in 2-D problem (paper §IV; validation.md §4–§7). `materials` maps the
+/// problem's material roles, in the order given per variant, to `[[materials]]` names; the
+/// same name twice runs the problem with one material.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "kebab-case")]
+pub enum SetupSpec {
+    /// McNally et al. (2012) smooth Kelvin–Helmholtz, unit periodic box; roles `[outer, inner]`.
+    KhMcnally(KhSetup),
+    /// The paper's sharp Kelvin–Helmholtz band; roles `[outer, inner]`.
+    KhSharp(KhSetup),
+    /// The paper's Rayleigh–Taylor layers; roles `[heavy, light]`.
+    RayleighTaylor(RtSetup),
+    /// The blob test; roles `[wind, blob]`.
+    Blob(BlobSetup),
+    /// The shock–water column; roles `[air, water]`.
+    ShockWaterColumn(WaterColumnSetup),
+}
+
+impl SetupSpec {
+    /// The scene name of the variant.
+    pub fn name(&self) -> &'static str {
+        match self {
+            SetupSpec::KhMcnally(_) => "kh-mcnally",
+            SetupSpec::KhSharp(_) => "kh-sharp",
+            SetupSpec::RayleighTaylor(_) => "rayleigh-taylor",
+            SetupSpec::Blob(_) => "blob",
+            SetupSpec::ShockWaterColumn(_) => "shock-water-column",
+        }
+    }
+
+    /// The material names, in role order.
+    pub fn materials(&self) -> &[String] {
+        match self {
+            SetupSpec::KhMcnally(k) | SetupSpec::KhSharp(k) => &k.materials,
+            SetupSpec::RayleighTaylor(r) => &r.materials,
+            SetupSpec::Blob(b) => &b.materials,
+            SetupSpec::ShockWaterColumn(w) => &w.materials,
+        }
+    }
+}
+
+/// Kelvin–Helmholtz parameters (both variants).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct KhSetup {
+    /// Lattice points per axis (≥ 4).
+    pub n: usize,
+    /// v_y amplitude of the sin(4πx) seed (≥ 0; default 0.01; 0 = the at-rest shear variant).
+    #[serde(default = "d_kh_amp")]
+    pub amplitude: f64,
+    /// Outer density (default 1).
+    #[serde(default = "d_one")]
+    pub rho_outer: f64,
+    /// Inner density (default 2).
+    #[serde(default = "d_two")]
+    pub rho_inner: f64,
+    /// Shear speed: outer/inner move at ±speed (default 0.5; 0 with amplitude 0 is at rest).
+    #[serde(default = "d_half")]
+    pub speed: f64,
+    /// Uniform pressure (default 2.5).
+    #[serde(default = "d_p_kh")]
+    pub pressure: f64,
+    /// Material names `[outer, inner]`.
+    pub materials: Vec<String>,
+}
+
+/// Rayleigh–Taylor parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RtSetup {
+    /// Lattice points along x (≥ 4).
+    pub nx: usize,
+    /// Lattice points along y (≥ 4).
+    pub ny: usize,
+    /// Interface displacement amplitude (default 0.01; 0 = the hydrostatic variant).
+    #[serde(default = "d_kh_amp")]
+    pub amplitude: f64,
+    /// Heavy density at the interface (default 1).
+    #[serde(default = "d_one")]
+    pub rho_heavy: f64,
+    /// Light density at the interface (default 0.5).
+    #[serde(default = "d_half")]
+    pub rho_light: f64,
+    /// Interface pressure (default 2.5).
+    #[serde(default = "d_p_kh")]
+    pub pressure: f64,
+    /// Gravity magnitude, pointing −y (default 0.5).
+    #[serde(default = "d_half")]
+    pub g: f64,
+    /// Material names `[heavy, light]`.
+    pub materials: Vec<String>,
+}
+
+/// Blob-test parameters (box [0,40]×[0,10], blob radius 1 at (5,5), ρ_wind = 1, P = 1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BlobSetup {
+    /// Wind lattice points along x (≥ 4).
+    pub nx: usize,
+    /// Wind lattice points along y (≥ 4).
+    pub ny: usize,
+    /// Wind Mach number with respect to the wind's sound speed (≥ 0; default 1.6; 0 = at rest).
+    #[serde(default = "d_blob_mach")]
+    pub mach: f64,
+    /// Density contrast χ (default 10).
+    #[serde(default = "d_ten")]
+    pub chi: f64,
+    /// Material names `[wind, blob]`.
+    pub materials: Vec<String>,
+}
+
+/// Shock–water-column parameters (SI units).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaterColumnSetup {
+    /// Conformal rings per column radius (≥ 2).
+    pub n_radius: usize,
+    /// Column radius (default 0.011 m).
+    #[serde(default = "d_radius")]
+    pub radius: f64,
+    /// Pre-shock air density (default 1.17 kg/m³, the reference script's).
+    #[serde(default = "d_rho_air")]
+    pub rho_air: f64,
+    /// Pre-shock pressure of air and water (default 1.01e5 Pa).
+    #[serde(default = "d_p_air")]
+    pub pressure: f64,
+    /// Water density (default 1000 kg/m³).
+    #[serde(default = "d_rho_water")]
+    pub rho_water: f64,
+    /// Shock Mach number (≥ 1; default 2.4; 1 = no shock, the at-rest variant).
+    #[serde(default = "d_shock_mach")]
+    pub mach: f64,
+    /// Material names `[air, water]`.
+    pub materials: Vec<String>,
+}
+
+fn d_kh_amp() -> f64 {
+    0.01
+}
+fn d_half() -> f64 {
+    0.5
+}
+fn d_p_kh() -> f64 {
+    2.5
+}
+fn d_ten() -> f64 {
+    10.0
+}
+fn d_blob_mach() -> f64 {
+    1.6
+}
+fn d_radius() -> f64 {
+    0.011
+}
+fn d_rho_air() -> f64 {
+    1.17
+}
+fn d_p_air() -> f64 {
+    1.01e5
+}
+fn d_rho_water() -> f64 {
+    1000.0
+}
+fn d_shock_mach() -> f64 {
+    2.4
 }
 
 /// One side of a Riemann problem.

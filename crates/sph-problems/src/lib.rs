@@ -30,6 +30,13 @@ use sph_core::Vector;
 use std::f64::consts::PI;
 use thiserror::Error;
 
+pub mod setups;
+
+pub use setups::{
+    Blob, InflowPlane, KhMcnally, KhSharp, RayleighTaylor, Setup, SetupParticle, ShockWaterColumn,
+    WallPlane,
+};
+
 /// Errors from the generators: every message names the argument and its allowed range.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ProblemError {

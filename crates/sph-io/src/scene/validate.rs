@@ -1,7 +1,8 @@
 //! The physics checks of [`Scene::validate`]: every problem is collected, none stops the pass.
 
 use super::{
-    BoundarySpec, ExactSpec, Issue, LatticeKind, RENDER_FIELDS, Scene, ShapeSpec, SourceSpec,
+    BoundarySpec, ExactSpec, Issue, LatticeKind, RENDER_FIELDS, Scene, SetupSpec, ShapeSpec,
+    SourceSpec,
 };
 use sph_eos::EosRegistry;
 use std::collections::BTreeSet;
@@ -169,8 +170,12 @@ pub(super) fn validate(s: &Scene) -> Vec<Issue> {
         }
     }
 
+    if let Some(setup) = &s.setup {
+        validate_setup(&mut c, s, setup, &names);
+    }
+
     // Regions.
-    if s.regions.is_empty() {
+    if s.regions.is_empty() && s.setup.is_none() {
         c.push(
             "regions",
             "is empty; a scene needs at least one [[regions]] entry",
@@ -387,4 +392,90 @@ pub(super) fn validate(s: &Scene) -> Vec<Issue> {
         None => {}
     }
     c.issues
+}
+
+/// `[setup]`: a 2-D problem that owns the particles, domain, boundaries and gravity.
+fn validate_setup(c: &mut Checker, s: &Scene, setup: &SetupSpec, names: &BTreeSet<&str>) {
+    let kind = setup.name();
+    if s.scene.dim != 2 {
+        c.push(
+            "scene.dim",
+            format!("= {}; setup `{kind}` is 2-D (needs 2)", s.scene.dim),
+        );
+    }
+    let owned = [
+        ("regions", !s.regions.is_empty()),
+        ("domain", s.domain.lo.is_some() || s.domain.hi.is_some()),
+        ("boundaries", !s.boundaries.is_empty()),
+        ("gravity", s.gravity.is_some()),
+    ];
+    for (key, present) in owned {
+        if present {
+            c.push(
+                key,
+                format!("is set by setup `{kind}`; remove it from the scene"),
+            );
+        }
+    }
+    let mats = setup.materials();
+    if mats.len() != 2 {
+        c.push(
+            "setup.materials",
+            format!("has {} names; setup `{kind}` needs 2", mats.len()),
+        );
+    }
+    for (k, m) in mats.iter().enumerate() {
+        if !names.contains(m.as_str()) {
+            c.push(
+                format!("setup.materials.{k}"),
+                format!("`{m}` is not a material of this scene"),
+            );
+        }
+    }
+    let count = |c: &mut Checker, key: &str, n: usize, min: usize| {
+        if n < min {
+            c.push(
+                key,
+                format!("= {n} is outside the allowed range [{min}, inf)"),
+            );
+        }
+    };
+    match setup {
+        SetupSpec::KhMcnally(k) | SetupSpec::KhSharp(k) => {
+            count(c, "setup.n", k.n, 4);
+            c.non_negative("setup.amplitude", k.amplitude);
+            c.positive("setup.rho_outer", k.rho_outer);
+            c.positive("setup.rho_inner", k.rho_inner);
+            c.non_negative("setup.speed", k.speed);
+            c.positive("setup.pressure", k.pressure);
+        }
+        SetupSpec::RayleighTaylor(r) => {
+            count(c, "setup.nx", r.nx, 4);
+            count(c, "setup.ny", r.ny, 4);
+            c.range("setup.amplitude", r.amplitude, "[0, 0.5)", |a| {
+                (0.0..0.5).contains(&a)
+            });
+            c.positive("setup.rho_heavy", r.rho_heavy);
+            c.positive("setup.rho_light", r.rho_light);
+            c.positive("setup.pressure", r.pressure);
+            c.positive("setup.g", r.g);
+        }
+        SetupSpec::Blob(b) => {
+            count(c, "setup.nx", b.nx, 4);
+            count(c, "setup.ny", b.ny, 4);
+            c.non_negative("setup.mach", b.mach);
+            c.positive("setup.chi", b.chi);
+        }
+        SetupSpec::ShockWaterColumn(w) => {
+            count(c, "setup.n_radius", w.n_radius, 2);
+            c.positive("setup.radius", w.radius);
+            c.positive("setup.rho_air", w.rho_air);
+            c.positive("setup.pressure", w.pressure);
+            c.positive("setup.rho_water", w.rho_water);
+            c.range("setup.mach", w.mach, "[1, inf)", |m| m >= 1.0);
+        }
+    }
+    if let Some(e) = s.output.diagnostics_every {
+        c.positive("output.diagnostics_every", e);
+    }
 }
