@@ -139,9 +139,13 @@ pub fn plot_profile(
     render_profile(plot, opts)?.write_png(path)
 }
 
+/// Colour of the exact-solution line of [`render_profiles`] (black: the series colours of
+/// the Tableau palette include a red close to [`EXACT_COLOUR`]).
+const REFERENCE_COLOUR: [u8; 3] = [0, 0, 0];
+
 /// Draw several 1-D particle profiles on shared axes into memory: series `k` as points in
 /// [`series_colour`]`(k)` (e.g. one per hydro formulation), and the exact solution, if any,
-/// as a line in [`EXACT_COLOUR`] drawn first so that the particles stay visible over it.
+/// as a black line drawn first so that the particles stay visible over it.
 pub fn render_profiles(
     series: &[Series<'_>],
     exact: Option<Series<'_>>,
@@ -158,7 +162,7 @@ pub fn render_profiles(
     if let Some(e) = exact {
         check_finite(e.points, e.label)?;
         all.extend_from_slice(e.points);
-        items.push(Item::Line(e, EXACT_COLOUR));
+        items.push(Item::Line(e, REFERENCE_COLOUR));
     }
     for (k, s) in series.iter().enumerate() {
         check_finite(s.points, s.label)?;
@@ -558,9 +562,10 @@ mod tests {
         for k in 0..3 {
             assert!(count(&img, series_colour(k)) > 100, "series {k}");
         }
-        assert!(count(&img, EXACT_COLOUR) > 100, "exact line");
+        // The exact line: a 2-pixel black line across the plot, beyond the black text.
         let bare = render_profiles(&series, None, &opts).unwrap();
-        assert_eq!(count(&bare, EXACT_COLOUR), 0);
+        let black = count(&img, REFERENCE_COLOUR);
+        assert!(black > count(&bare, REFERENCE_COLOUR) + 500, "exact line");
         assert!(render_profiles(&[], Some(e), &opts).is_err());
         let bad = [(0.0, f64::NAN)];
         let err = render_profiles(

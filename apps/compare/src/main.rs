@@ -1,0 +1,247 @@
+//! # compare
+//!
+//! Runs one scene with SPH, PSPH and FSISPH and writes the comparison (docs/compare.md):
+//!
+//! ```text
+//! compare [SCENE.toml | --problem NAME] [--formulations sph,psph,fsisph] [--set key=value ...]
+//!         [--out DIR] [--threads N] [--schedule sequential|concurrent] [--field rho]
+//!         [--report-only]
+//! compare --list
+//! ```
+//!
+//! With no scene it runs `--problem kh-mcnally`. Exit codes: 0 success (or a clean stop by
+//! Ctrl-C, with the commands to resume), 2 bad input (one line naming it and what is
+//! allowed), 1 a run or the output failed.
+
+use clap::Parser;
+use compare::{
+    CompareError, CompareOptions, Outcome, Schedule, compare, default_out_dir, find_problem,
+    formulation_label, list_problems, parse_formulations, scene_dirs,
+};
+use fsisph_runner::{Progress, ProgressFn};
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+use sph_io::scene::SceneSource;
+use std::collections::BTreeMap;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// The problem run when neither a scene nor `--problem` is given.
+const DEFAULT_PROBLEM: &str = "kh-mcnally";
+
+#[derive(Parser)]
+#[command(
+    name = "compare",
+    version,
+    about = "Run one scene with SPH, PSPH and FSISPH and compare them side by side"
+)]
+struct Cli {
+    /// The scene (TOML; see docs/scenes.md). Default: --problem kh-mcnally.
+    #[arg(conflicts_with = "problem")]
+    scene: Option<PathBuf>,
+    /// A shipped scene by name (scenes/NAME.toml; see --list).
+    #[arg(long)]
+    problem: Option<String>,
+    /// List the shipped scenes and exit.
+    #[arg(long)]
+    list: bool,
+    /// Formulations to run, comma-separated.
+    #[arg(long, default_value = "sph,psph,fsisph")]
+    formulations: String,
+    /// Override a scene value for every run, e.g. `--set regions.0.n=[100]` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Output directory (default out/compare/<scene name>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Total worker threads (default: one per core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// concurrent: side by side, threads split (default; faster on 2 cores, see
+    /// docs/compare.md); sequential: one run after another with all threads.
+    #[arg(long, default_value = "concurrent")]
+    schedule: String,
+    /// Field of the image: rho, p, u, v, cs, h, mass (default: the scene's render_field).
+    #[arg(long)]
+    field: Option<String>,
+    /// Do not run; rebuild images and reports from the run directories in the output
+    /// directory (e.g. after `fsisph resume` of stopped runs).
+    #[arg(long)]
+    report_only: bool,
+}
+
+/// One bar per formulation on stderr (hidden when stderr is not a terminal).
+fn progress_bars(formulations: &[String]) -> (MultiProgress, BTreeMap<String, ProgressBar>) {
+    let target = if std::io::stderr().is_terminal() {
+        ProgressDrawTarget::stderr()
+    } else {
+        ProgressDrawTarget::hidden()
+    };
+    let multi = MultiProgress::with_draw_target(target);
+    let style = ProgressStyle::with_template(
+        "{prefix:>7} {bar:30} {msg} [{elapsed_precise} < {eta_precise}]",
+    )
+    .unwrap_or_else(|_| ProgressStyle::default_bar());
+    let bars = formulations
+        .iter()
+        .map(|f| {
+            let bar = multi.add(ProgressBar::new(1000));
+            bar.set_style(style.clone());
+            bar.set_prefix(formulation_label(f));
+            bar.set_message("waiting");
+            (f.clone(), bar)
+        })
+        .collect();
+    (multi, bars)
+}
+
+fn progress_fn(bar: ProgressBar) -> ProgressFn {
+    let mut started = false;
+    Box::new(move |p: &Progress| {
+        if !started {
+            // A sequential run waits for the earlier ones: time and ETA start with it.
+            bar.reset();
+            started = true;
+        }
+        let frac = if p.end_time > 0.0 {
+            p.time / p.end_time
+        } else {
+            1.0
+        };
+        bar.set_position((1000.0 * frac).round().clamp(0.0, 1000.0) as u64);
+        bar.set_message(format!(
+            "t {:.4e}/{:.4e} step {} dt {:.3e}",
+            p.time, p.end_time, p.step, p.dt
+        ));
+    })
+}
+
+fn scene_source(cli: &Cli) -> Result<SceneSource, CompareError> {
+    let path = match (&cli.scene, &cli.problem) {
+        (Some(p), _) => p.clone(),
+        (None, Some(name)) => find_problem(name, &scene_dirs())?,
+        (None, None) => find_problem(DEFAULT_PROBLEM, &scene_dirs())?,
+    };
+    Ok(SceneSource::read(&path, cli.set.clone())?)
+}
+
+fn run(cli: Cli) -> Result<ExitCode, CompareError> {
+    if cli.list {
+        for e in list_problems(&scene_dirs())? {
+            let stem = e
+                .path
+                .file_stem()
+                .map_or(String::new(), |s| s.to_string_lossy().into_owned());
+            println!("{stem:<24} {}", e.description);
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    let formulations = parse_formulations(&cli.formulations)?;
+    let schedule: Schedule = cli.schedule.parse()?;
+    let source = scene_source(&cli)?;
+    let scene = source.parse()?;
+    let out = cli.out.clone().unwrap_or_else(|| default_out_dir(&scene));
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    // Without a handler Ctrl-C would kill the runs without checkpoints; a failure to install
+    // one is reported but does not stop the comparison.
+    if let Err(e) = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst)) {
+        eprintln!("warning: Ctrl-C handler not installed ({e}); Ctrl-C will not checkpoint");
+    }
+    let (multi, bars) = progress_bars(&formulations);
+    let factory = |f: &str| bars.get(f).map(|b| progress_fn(b.clone()));
+    let opts = CompareOptions {
+        formulations,
+        out_dir: out,
+        threads: cli.threads,
+        schedule,
+        field: cli.field.clone(),
+        stop: Some(stop),
+        report_only: cli.report_only,
+    };
+    let outcome = compare(&source, &opts, &factory);
+    for b in bars.values() {
+        b.finish_and_clear();
+    }
+    let _ = multi.clear();
+    match outcome? {
+        Outcome::Finished {
+            dir,
+            report,
+            failed,
+        } => {
+            for r in &report.runs {
+                let cost = r
+                    .core_us_per_particle_step
+                    .map_or("n/a".into(), |c| format!("{c:.3}"));
+                println!(
+                    "{:>7}: {} particles, {} steps, {:.2} s on {} threads, {cost} core-us/particle-step, dE/E {:.2e}",
+                    r.label,
+                    r.particles,
+                    r.steps,
+                    r.wall_seconds,
+                    r.threads,
+                    r.energy_error_relative
+                );
+            }
+            for n in &report.notes {
+                println!("note: {n}");
+            }
+            for (f, e) in &failed {
+                eprintln!("error: {f} run failed: {e}");
+            }
+            println!("results in {}", dir.display());
+            if let Some(img) = &report.field_image {
+                println!("  image  {}", dir.join(img).display());
+            }
+            println!("  report {}", dir.join("report.md").display());
+            Ok(if failed.is_empty() {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(1)
+            })
+        }
+        Outcome::Stopped {
+            dir,
+            checkpoints,
+            finished,
+        } => {
+            println!("stopped; state saved in {}", dir.display());
+            for f in &finished {
+                println!("  {f}: finished");
+            }
+            for (f, ck) in &checkpoints {
+                println!("  {f}: resume with: fsisph resume {}", ck.display());
+            }
+            let scene_arg = source.file.clone();
+            let sets: String = source
+                .overrides
+                .iter()
+                .map(|s| format!(" --set '{s}'"))
+                .collect();
+            println!(
+                "then rebuild the comparison with: compare {scene_arg}{sets} --formulations {} --out {} --report-only",
+                opts.formulations.join(","),
+                dir.display()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e}");
+            if e.is_input_error() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::from(1)
+            }
+        }
+    }
+}
