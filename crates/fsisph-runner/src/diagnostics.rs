@@ -32,7 +32,8 @@ pub enum ProblemDiagnostics {
         /// Initial blob mass.
         initial_mass: f64,
     },
-    /// Water column: centroid, extent, front pressure, water mass.
+    /// Water column: centroid, extent, front pressure, water mass, air particles enclosed by
+    /// water.
     WaterColumn {
         /// The water material.
         water: MaterialId,
@@ -86,6 +87,7 @@ impl ProblemDiagnostics {
                 "extent_y",
                 "front_pressure",
                 "water_mass",
+                "air_inside_water",
             ],
         }
     }
@@ -159,7 +161,18 @@ impl ProblemDiagnostics {
                     .filter(|&i| is_water[i])
                     .map(|i| p.mass()[i])
                     .sum();
-                vec![c.x, c.y, hi.x - lo.x, hi.y - lo.y, front, mass]
+                // Air enclosed by water within two water spacings (should stay 0).
+                let is_air: Vec<bool> = is_water.iter().map(|w| !w).collect();
+                let inside = an::enclosed_count(&pos, &is_water, &is_air, 2.0 * spacing);
+                vec![
+                    c.x,
+                    c.y,
+                    hi.x - lo.x,
+                    hi.y - lo.y,
+                    front,
+                    mass,
+                    inside as f64,
+                ]
             }
         })
     }

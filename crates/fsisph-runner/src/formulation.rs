@@ -45,7 +45,10 @@ where
     let smoothing = SmoothingConfig {
         n_per_h: scene.kernel.n_per_h,
         h_min: scene.kernel.h_min,
-        h_max: scene.kernel.h_max,
+        h_max: scene.kernel.h_max.min(periodic_h_cap(
+            scene,
+            Kernel::<D>::extent(&scene.kernel.kind),
+        )),
     };
     match scene.scene.formulation {
         FormulationName::Sph => {
@@ -125,4 +128,31 @@ fn merge(base: &mut toml::Table, over: &toml::Table) {
             }
         }
     }
+}
+
+/// The largest h a periodic box allows: the neighbour search needs every support radius
+/// below half the shortest periodic length (minimum image), so h stays below
+/// 0.999 · L_min / (2 · extent). Without it one isolated particle whose ideal h grows (a
+/// stripped blob particle in a thin wind) would stop the run; capped, its density is a
+/// slight underestimate. `f64::INFINITY` without periodic axes.
+pub fn periodic_h_cap(scene: &Scene, extent: f64) -> f64 {
+    use sph_io::scene::SetupSpec;
+    let lengths: Vec<f64> = match &scene.setup {
+        Some(SetupSpec::KhMcnally(_) | SetupSpec::KhSharp(_)) => vec![1.0, 1.0],
+        Some(SetupSpec::RayleighTaylor(_)) => vec![sph_problems::RayleighTaylor::default().width],
+        Some(SetupSpec::Blob(b)) => {
+            let g = sph_problems::Blob::paper(b.nx, b.ny, 0.0);
+            vec![g.length, g.height]
+        }
+        Some(SetupSpec::ShockWaterColumn(_)) => vec![],
+        None => match (&scene.domain.lo, &scene.domain.hi, &scene.domain.periodic) {
+            (Some(lo), Some(hi), Some(p)) => (0..p.len())
+                .filter(|&a| p[a])
+                .map(|a| hi[a] - lo[a])
+                .collect(),
+            _ => vec![],
+        },
+    };
+    let shortest = lengths.into_iter().fold(f64::INFINITY, f64::min);
+    0.999 * shortest / (2.0 * extent)
 }

@@ -34,6 +34,17 @@ fn every_shipped_scene_parses_validates_and_builds() {
             2 => summarise(&build_particles::<2>(&s, &m, &src.file).unwrap()),
             _ => summarise(&build_particles::<3>(&s, &m, &src.file).unwrap()),
         };
+        if s.setup.is_some() {
+            // Built-in problems: their masses are checked by sph-problems' set-up tests; here
+            // the scene builds with finite, positive mass and energy.
+            assert!(count > 0 && mass > 0.0 && mass.is_finite() && energy.is_finite());
+            if s.scene.name.starts_with("kh-") {
+                // Both KH variants carry ∫ρ dA = 1.5 on the unit box (midpoint rule: the
+                // smooth ramps are resolved to ~1e-4 at 128²; the sharp band exactly).
+                assert!((mass - 1.5).abs() < 2e-4, "{}: {mass}", s.scene.name);
+            }
+            continue;
+        }
         let expect_mass: f64 = s
             .regions
             .iter()

@@ -208,6 +208,43 @@ pub fn front_pressure(
     Ok(sum / k as f64)
 }
 
+/// Number of `outer` particles enclosed by `inner` ones: an outer particle counts when the
+/// inner particles within `radius` of it occupy all four quadrants around it (so a particle
+/// on the boundary, with inner neighbours on one side only, does not count). The water
+/// column's "no air particle inside the water" check (validation.md §7.4). Brute force over
+/// the inner particles' bounding box, O(N_outer × N_inner).
+pub fn enclosed_count(pos: &[Vector<2>], inner: &[bool], outer: &[bool], radius: f64) -> usize {
+    let n = pos.len().min(inner.len()).min(outer.len());
+    let inner_pts: Vec<Vector<2>> = (0..n).filter(|&i| inner[i]).map(|i| pos[i]).collect();
+    if inner_pts.is_empty() {
+        return 0;
+    }
+    let lo = inner_pts
+        .iter()
+        .fold(Vector::<2>::repeat(f64::INFINITY), |a, p| a.inf(p));
+    let hi = inner_pts
+        .iter()
+        .fold(Vector::<2>::repeat(f64::NEG_INFINITY), |a, p| a.sup(p));
+    let r2 = radius * radius;
+    (0..n)
+        .filter(|&i| outer[i] && !inner[i])
+        .filter(|&i| {
+            let x = pos[i];
+            if x.x < lo.x || x.x > hi.x || x.y < lo.y || x.y > hi.y {
+                return false;
+            }
+            let mut quadrants = 0u8;
+            for p in &inner_pts {
+                let d = p - x;
+                if d.norm_squared() < r2 {
+                    quadrants |= 1 << (usize::from(d.x >= 0.0) + 2 * usize::from(d.y >= 0.0));
+                }
+            }
+            quadrants == 0b1111
+        })
+        .count()
+}
+
 /// Least-squares growth rate σ of `values ≈ a e^{σ t}` over samples with `t0 ≤ t ≤ t1`
 /// (a straight-line fit of ln(value)); needs at least 3 positive samples in the window.
 pub fn exponential_growth_rate(
@@ -333,6 +370,21 @@ mod tests {
         )
         .unwrap();
         assert!((p - 6.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn enclosed_particles_are_counted_boundary_ones_are_not() {
+        // A 10 × 10 inner lattice with one outer particle at its centre and one outside.
+        let mut pos: Vec<Vector<2>> = (0..100)
+            .map(|k| Vector::<2>::new((k % 10) as f64, (k / 10) as f64))
+            .collect();
+        let mut inner = vec![true; 100];
+        pos.push(Vector::<2>::new(4.5, 4.5));
+        pos.push(Vector::<2>::new(9.5, 4.5));
+        inner.extend([false, false]);
+        let outer: Vec<bool> = inner.iter().map(|b| !b).collect();
+        assert_eq!(enclosed_count(&pos, &inner, &outer, 1.5), 1);
+        assert_eq!(enclosed_count(&pos, &inner, &outer, 0.5), 0);
     }
 
     #[test]

@@ -655,8 +655,9 @@ impl ShockWaterColumn {
         let ny1 = ((hgt / d1).round() as usize).max(1);
         let nx1 = (((hi.x - self.shock_x) / d1).round() as usize).max(1);
         let (dx1, dy1) = ((hi.x - self.shock_x) / nx1 as f64, hgt / ny1 as f64);
-        // Air keeps half a spacing clear of the column, so the two do not overlap.
-        let clear = self.radius + 0.5 * (dx1 * dy1).sqrt();
+        // Air cells centred outside the column are kept: the outermost water ring sits at
+        // r − d_w/2 and the nearest air at ≥ r, so the gap is one spacing on average.
+        let clear = self.radius;
         particles.extend(
             cubic_lattice::<2>(Vector::<2>::new(self.shock_x, lo.y), hi, [nx1, ny1])?
                 .into_iter()
