@@ -9,7 +9,7 @@
 //! compare --list
 //! ```
 //!
-//! With no scene it runs `--problem kh-mcnally`. Exit codes: 0 success (or a clean stop by
+//! With no scene it runs `--problem kh-mcnally --set setup.n=96` (under 5 minutes). Exit codes: 0 success (or a clean stop by
 //! Ctrl-C, with the commands to resume), 2 bad input (one line naming it and what is
 //! allowed), 1 a run or the output failed.
 
@@ -30,6 +30,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 /// The problem run when neither a scene nor `--problem` is given.
 const DEFAULT_PROBLEM: &str = "kh-mcnally";
+/// The no-argument default runs the McNally KH at 96² (not the scene's 128²) so that the
+/// three formulations finish in under 5 minutes on 2 cores: measured 2026-12-13, 128² takes
+/// 5 min 41 s concurrent / 6 min 01 s sequential, 96² about 0.42 of that (docs/compare.md).
+const DEFAULT_OVERRIDE: &str = "setup.n=96";
 
 #[derive(Parser)]
 #[command(
@@ -122,7 +126,17 @@ fn scene_source(cli: &Cli) -> Result<SceneSource, CompareError> {
     let path = match (&cli.scene, &cli.problem) {
         (Some(p), _) => p.clone(),
         (None, Some(name)) => find_problem(name, &scene_dirs())?,
-        (None, None) => find_problem(DEFAULT_PROBLEM, &scene_dirs())?,
+        (None, None) => {
+            eprintln!(
+                "no scene given: running the default, {DEFAULT_PROBLEM} with {DEFAULT_OVERRIDE} \
+                 (McNally Kelvin-Helmholtz at 96^2 to t = 1.5, about 3 minutes on 2 cores; \
+                 `compare --problem {DEFAULT_PROBLEM}` runs the scene's 128^2)"
+            );
+            let path = find_problem(DEFAULT_PROBLEM, &scene_dirs())?;
+            let mut sets = vec![DEFAULT_OVERRIDE.to_string()];
+            sets.extend(cli.set.iter().cloned());
+            return Ok(SceneSource::read(&path, sets)?);
+        }
     };
     Ok(SceneSource::read(&path, cli.set.clone())?)
 }

@@ -1,7 +1,7 @@
 //! Errors against the scene's exact solution (`[exact]`) and the exact curve of the 1-D plot.
 
 use sph_analysis::{
-    GasState, Geometry, NohSolution, RiemannSolution, SedovSolution, integral_norms, mean_norms,
+    GasState, Geometry, StiffenedGas, NohSolution, RiemannSolution, SedovSolution, integral_norms, mean_norms,
     solve,
 };
 use sph_io::scene::{ExactSpec, NormKind};
@@ -29,8 +29,6 @@ pub enum Exact {
         solution: Box<RiemannSolution>,
         /// Diaphragm.
         x0: f64,
-        /// γ (for u).
-        gamma: f64,
     },
     /// Noh implosion about `center`.
     Noh {
@@ -60,12 +58,14 @@ impl Exact {
                 right,
                 ..
             } => {
-                let l = GasState::ideal(left.rho, left.v, left.p, *gamma).map_err(e)?;
-                let r = GasState::ideal(right.rho, right.v, right.p, *gamma).map_err(e)?;
+                let side = |st: &sph_io::scene::GasStateSpec| {
+                    let eos = StiffenedGas::new(st.gamma.unwrap_or(*gamma), st.p_inf.unwrap_or(0.0))
+                        .map_err(e)?;
+                    GasState::new(st.rho, st.v, st.p, eos).map_err(e)
+                };
                 Exact::Riemann {
-                    solution: Box::new(solve(&l, &r).map_err(e)?),
+                    solution: Box::new(solve(&side(left)?, &side(right)?).map_err(e)?),
                     x0: *x0,
-                    gamma: *gamma,
                 }
             }
             ExactSpec::Noh {
@@ -139,17 +139,14 @@ impl Exact {
     pub fn state(&self, s: f64, t: f64) -> Result<ExactState, String> {
         let e = |e: sph_analysis::AnalysisError| e.to_string();
         Ok(match self {
-            Exact::Riemann {
-                solution,
-                x0,
-                gamma,
-            } => {
+            Exact::Riemann { solution, x0 } => {
                 let q = solution.sample_at(s, *x0, t).map_err(e)?;
+                // u from the EOS of the side the point is on (Sample::e).
                 ExactState {
                     rho: q.rho,
                     v: q.u,
                     p: q.p,
-                    u: q.p / ((gamma - 1.0) * q.rho),
+                    u: q.e,
                 }
             }
             Exact::Noh { solution, .. } => {

@@ -168,7 +168,7 @@ pub fn render_state(
             let plot = ProfilePlot {
                 x: &x,
                 y: &values,
-                label: "SPH",
+                label: "particles",
                 exact: exact.map(|points| Series {
                     label: "exact",
                     points,

@@ -596,7 +596,12 @@ where
     let png = if scene.output.png {
         let path = s.out.join(format!("final_{field}.png"));
         let state = StateColumns::from_particles(&p, &pr, &cs);
-        let title = format!("{} {field} at t = {:.4}", scene.scene.name, s.sim.time());
+        let title = format!(
+            "{} ({}) {field} at t = {:.4e}",
+            scene.scene.name,
+            scene.scene.formulation,
+            s.sim.time()
+        );
         render_state(
             &state,
             field,

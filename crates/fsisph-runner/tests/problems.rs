@@ -17,6 +17,8 @@ struct Outcome {
     diag: HashMap<String, Vec<f64>>,
     /// final.csv columns by name.
     fin: HashMap<String, Vec<f64>>,
+    /// L1 errors against the scene's exact solution.
+    l1: std::collections::BTreeMap<String, f64>,
     energy_error: f64,
 }
 
@@ -95,8 +97,14 @@ fn run_problem(scene: &str, formulation: &str, sets: &[&str]) -> Outcome {
     let RunOutcome::Finished(report) = run(&src, opts).unwrap_or_else(|e| panic!("{e}")) else {
         panic!("stopped")
     };
+    let diag_path = out.join("diagnostics.csv");
     let o = Outcome {
-        diag: read_columns(&out.join("diagnostics.csv")),
+        diag: if diag_path.exists() {
+            read_columns(&diag_path)
+        } else {
+            HashMap::new()
+        },
+        l1: report.l1.clone(),
         fin: read_columns(&out.join("final.csv")),
         energy_error: report.summary.energy_error_relative,
     };
@@ -272,6 +280,20 @@ fn check_water_column(o: &Outcome) {
         assert!(w[1] >= w[0] - 1e-12, "{c:?}");
     }
     assert!(c.last().unwrap() > &c[0], "{c:?}");
+}
+
+#[test]
+fn water_air_tube_scene_reproduces_the_exact_solution() {
+    // The shipped scene is the validated set-up of fsisph-hydro/tests/fsisph_water_air.rs
+    // (p*, u* within 3 % there). Here, through the scene file and the runner: mean |error|
+    // over all 1060 particles, measured 2026-12-13 as l1_v 2.28 m/s (0.5 % of u* = 467.9)
+    // and l1_p 3.08e6 Pa (0.3 % of the 1e9 Pa water pressure, mostly the smeared rarefaction
+    // head and the interface); gates at about twice that.
+    let o = run_problem("water-air-tube", "fsisph", &[]);
+    eprintln!("water-air tube fsisph: {:?}", o.l1);
+    assert!(o.l1["l1_v"] < 5.0, "{:?}", o.l1);
+    assert!(o.l1["l1_p"] < 6e6, "{:?}", o.l1);
+    assert!(o.energy_error.abs() < 1e-12, "{}", o.energy_error);
 }
 
 #[test]

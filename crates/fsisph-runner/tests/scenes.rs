@@ -16,7 +16,20 @@ fn scene(name: &str) -> PathBuf {
 fn every_shipped_scene_parses_validates_and_builds() {
     let entries = list_scenes(&scenes_dir()).unwrap();
     let names: Vec<_> = entries.iter().map(|e| e.name.as_str()).collect();
-    for want in ["sod", "noh-planar", "sedov-2d", "sedov-3d"] {
+    for want in [
+        "sod",
+        "noh-planar",
+        "sedov-2d",
+        "sedov-3d",
+        "water-air-tube",
+        "kh-mcnally",
+        "kh-sharp",
+        "rayleigh-taylor",
+        "blob",
+        "blob-half",
+        "shock-water-column",
+        "shock-water-column-quick",
+    ] {
         assert!(names.contains(&want), "{names:?}");
     }
     for e in &entries {
@@ -64,6 +77,7 @@ fn every_shipped_scene_parses_validates_and_builds() {
             "noh-planar" => 100,
             "sedov-2d" => 128 * 128,
             "sedov-3d" => 32 * 32 * 32,
+            "water-air-tube" => 1060,
             _ => count,
         };
         assert_eq!(count, expected_count, "{}", s.scene.name);

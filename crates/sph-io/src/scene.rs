@@ -1021,8 +1021,15 @@ pub struct GasStateSpec {
     /// Velocity.
     #[serde(default)]
     pub v: f64,
-    /// Pressure (≥ 0).
+    /// Pressure (≥ 0; may be negative down to −p_inf for a stiffened gas).
     pub p: f64,
+    /// This side's γ (default: `exact.gamma`).
+    #[serde(default)]
+    pub gamma: Option<f64>,
+    /// This side's stiffened-gas P∞ (default 0: a gamma-law gas), as in
+    /// P = (γ−1)ρu − γP∞.
+    #[serde(default)]
+    pub p_inf: Option<f64>,
 }
 
 /// How L1 errors against the exact solution are formed.
@@ -1040,7 +1047,8 @@ pub enum NormKind {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum ExactSpec {
-    /// 1-D Riemann problem of two gamma-law gases.
+    /// 1-D Riemann problem of two gamma-law gases, or of two stiffened gases when a side
+    /// gives `gamma`/`p_inf` (the water–air tube).
     Riemann {
         /// Ratio of specific heats (> 1).
         gamma: f64,

@@ -350,7 +350,14 @@ pub(super) fn validate(s: &Scene) -> Vec<Issue> {
             c.range("exact.x0", *x0, "(-inf, inf)", f64::is_finite);
             for (side, st) in [("left", left), ("right", right)] {
                 c.positive(&format!("exact.{side}.rho"), st.rho);
-                c.non_negative(&format!("exact.{side}.p"), st.p);
+                let p_inf = st.p_inf.unwrap_or(0.0);
+                c.non_negative(&format!("exact.{side}.p_inf"), p_inf);
+                c.range(&format!("exact.{side}.p"), st.p, "(-p_inf, inf)", |p| {
+                    p > -p_inf || (p == 0.0 && p_inf == 0.0)
+                });
+                if let Some(g) = st.gamma {
+                    c.range(&format!("exact.{side}.gamma"), g, "(1, inf)", |g| g > 1.0);
+                }
                 c.range(
                     &format!("exact.{side}.v"),
                     st.v,
