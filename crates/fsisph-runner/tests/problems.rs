@@ -309,7 +309,7 @@ fn kh_mcnally_128_all_formulations_grow_the_mode() {
             o.at("mode_amplitude", 0.5),
             o.at("mode_amplitude", 1.0)
         );
-        assert!(m >= 0.08 && m < 0.25, "{f}: {m}");
+        assert!((0.08..0.25).contains(&m), "{f}: {m}");
         assert!(
             o.at("mode_amplitude", 1.0) > o.at("mode_amplitude", 0.5),
             "{f}"
