@@ -21,7 +21,7 @@ pub enum ProblemDiagnostics {
         /// Box width (the seeded wavelength).
         width: f64,
     },
-    /// Blob: cloud mass fraction.
+    /// Blob: cloud mass fraction, x-extent and RMS radius of the blob material.
     Blob {
         /// The blob material.
         blob: MaterialId,
@@ -79,7 +79,7 @@ impl ProblemDiagnostics {
         match self {
             Self::KelvinHelmholtz => &["mode_amplitude", "vertical_kinetic_energy"],
             Self::RayleighTaylor { .. } => &["spike_y", "bubble_y", "vy_mode", "max_abs_vy"],
-            Self::Blob { .. } => &["cloud_fraction"],
+            Self::Blob { .. } => &["cloud_fraction", "blob_extent_x", "blob_rms_radius"],
             Self::WaterColumn { .. } => &[
                 "centroid_x",
                 "centroid_y",
@@ -127,6 +127,19 @@ impl ProblemDiagnostics {
                 initial_mass,
             } => {
                 let is_blob: Vec<bool> = mat.iter().map(|m| m == blob).collect();
+                // Disruption measured without reference to mixing: the blob material's
+                // x-extent and mass-weighted RMS distance from its centroid (an immiscible
+                // formulation keeps fragments dense and cold, which the cloud fraction
+                // counts as intact). Periodic wrap is ignored: runs end before the blob
+                // material crosses the box edge at x = 40.
+                let (c, lo, hi) = an::centroid_and_extent(&pos, p.mass(), &is_blob).map_err(e)?;
+                let (mut m2, mut mt) = (0.0, 0.0);
+                for i in 0..pos.len() {
+                    if is_blob[i] {
+                        m2 += p.mass()[i] * (pos[i] - c).norm_squared();
+                        mt += p.mass()[i];
+                    }
+                }
                 vec![
                     an::cloud_mass_fraction(
                         p.mass(),
@@ -139,6 +152,8 @@ impl ProblemDiagnostics {
                         (0.64, 0.9),
                     )
                     .map_err(e)?,
+                    hi.x - lo.x,
+                    (m2 / mt).sqrt(),
                 ]
             }
             Self::WaterColumn {
