@@ -130,9 +130,10 @@ fn merge(base: &mut toml::Table, over: &toml::Table) {
     }
 }
 
-/// The largest h a periodic box allows: the neighbour search needs every support radius
-/// below half the shortest periodic length (minimum image), so h stays below
-/// 0.999 · L_min / (2 · extent). Without it one isolated particle whose ideal h grows (a
+/// The largest h a periodic box allows: the neighbour search needs every search radius
+/// (support radius plus the Verlet skin, which is `skin_fraction` × the initial largest
+/// support, so at most `skin_fraction` × extent × this cap) below half the shortest periodic
+/// length (minimum image), so h stays below 0.999 · L_min / (2 · extent · (1 + skin_fraction)). Without it one isolated particle whose ideal h grows (a
 /// stripped blob particle in a thin wind) would stop the run; capped, its density is a
 /// slight underestimate. `f64::INFINITY` without periodic axes.
 pub fn periodic_h_cap(scene: &Scene, extent: f64) -> f64 {
@@ -154,5 +155,26 @@ pub fn periodic_h_cap(scene: &Scene, extent: f64) -> f64 {
         },
     };
     let shortest = lengths.into_iter().fold(f64::INFINITY, f64::min);
-    0.999 * shortest / (2.0 * extent)
+    0.999 * shortest / (2.0 * extent * (1.0 + scene.integrator.skin_fraction))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::periodic_h_cap;
+    use sph_io::scene::SceneSource;
+
+    #[test]
+    fn periodic_cap_keeps_the_search_radius_inside_half_the_box() {
+        // The blob box is 40 × 10: support + skin must stay below 5 (the failure this cap
+        // fixes: an SPH blob particle reached a search radius of 5.0005 at t = 8).
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/blob-half.toml");
+        let scene = SceneSource::read(path, vec![]).unwrap().parse().unwrap();
+        let cap = periodic_h_cap(&scene, 1.0);
+        let search = cap * (1.0 + scene.integrator.skin_fraction);
+        assert!(search < 5.0 && search > 4.99, "{cap} {search}");
+        // No periodic axis, no cap.
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/sod.toml");
+        let scene = SceneSource::read(path, vec![]).unwrap().parse().unwrap();
+        assert_eq!(periodic_h_cap(&scene, 1.0), f64::INFINITY);
+    }
 }
