@@ -521,7 +521,13 @@ pub fn analyse(
         ));
     }
     let field_file = format!("{field}.png");
-    let title = format!("{}: {field} at t = {t_end:.4}", scene.scene.name);
+    // Four significant digits whatever the unit system (SI runs end at ~1e-4 s).
+    let t_text = if t_end != 0.0 && !(1e-2..1e4).contains(&t_end.abs()) {
+        format!("{t_end:.4e}")
+    } else {
+        format!("{t_end:.4}")
+    };
+    let title = format!("{}: {field} at t = {t_text}", scene.scene.name);
     render_comparison(
         &dir.join(&field_file),
         &states,
