@@ -178,6 +178,31 @@ fn rayleigh_taylor_hydrostatic_layers_stay_at_rest() {
 }
 
 #[test]
+fn rayleigh_taylor_grows_at_the_linear_rate_for_psph_and_fsisph_ci_size() {
+    // The paper's RT claim at CI size (16 × 32, t = 2, seconds per run): the fitted growth
+    // rate of the interface v_y mode over t ∈ [0.5, 2] within 50 % of σ = √(A k g) = 1.0233
+    // for PSPH and FSISPH (measured 0.954 and 0.964 on 2026-12-13), and above classic SPH's
+    // (−0.20: at 16 × 32 its surface tension holds the interface; 64 × 128 is an ignored test).
+    let sigma = 1.0233;
+    let mut rate = HashMap::new();
+    for f in ALL {
+        let o = run_problem(
+            "rayleigh-taylor",
+            f,
+            &["setup.nx=16", "setup.ny=32", "scene.end_time=2.0"],
+        );
+        let r = sph_analysis::exponential_growth_rate(o.col("t"), o.col("vy_mode"), (0.5, 2.0))
+            .unwrap();
+        eprintln!("rt 16x32 {f}: growth rate {r:.3}");
+        rate.insert(f, r);
+    }
+    for f in ["psph", "fsisph"] {
+        assert!((rate[f] / sigma - 1.0).abs() < 0.5, "{f}: {rate:?}");
+        assert!(rate[f] > rate["sph"], "{rate:?}");
+    }
+}
+
+#[test]
 fn blob_at_rest_stays_at_rest_and_keeps_its_mass_fraction() {
     // No wind: a 10:1 disk in pressure equilibrium. max |v| after t = 1 below 10 % of the wind
     // sound speed 1.29 for every formulation (classic SPH's interface blip is the largest);
