@@ -1,8 +1,8 @@
 //! Errors against the scene's exact solution (`[exact]`) and the exact curve of the 1-D plot.
 
 use sph_analysis::{
-    GasState, Geometry, StiffenedGas, NohSolution, RiemannSolution, SedovSolution, integral_norms, mean_norms,
-    solve,
+    GasState, Geometry, NohSolution, RiemannSolution, SedovSolution, StiffenedGas, integral_norms,
+    mean_norms, solve,
 };
 use sph_io::scene::{ExactSpec, NormKind};
 use std::collections::BTreeMap;
@@ -59,8 +59,9 @@ impl Exact {
                 ..
             } => {
                 let side = |st: &sph_io::scene::GasStateSpec| {
-                    let eos = StiffenedGas::new(st.gamma.unwrap_or(*gamma), st.p_inf.unwrap_or(0.0))
-                        .map_err(e)?;
+                    let eos =
+                        StiffenedGas::new(st.gamma.unwrap_or(*gamma), st.p_inf.unwrap_or(0.0))
+                            .map_err(e)?;
                     GasState::new(st.rho, st.v, st.p, eos).map_err(e)
                 };
                 Exact::Riemann {
