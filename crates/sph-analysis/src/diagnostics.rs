@@ -28,6 +28,23 @@ pub fn kh_mode_amplitude(
     vel: &[Vector<2>],
     volume: &[f64],
 ) -> Result<f64, AnalysisError> {
+    mode_projection(pos, vel, volume, 4.0 * PI, |y| {
+        if y < 0.5 {
+            (-4.0 * PI * (y - 0.25).abs()).exp()
+        } else {
+            (-4.0 * PI * ((1.0 - y) - 0.25).abs()).exp()
+        }
+    })
+}
+
+/// M = 2 |Σ w v_y e^{ikx} E(y)| / Σ w E(y), w the particle volumes, summed in index order.
+fn mode_projection(
+    pos: &[Vector<2>],
+    vel: &[Vector<2>],
+    volume: &[f64],
+    k: f64,
+    envelope: impl Fn(f64) -> f64,
+) -> Result<f64, AnalysisError> {
     let n = pos.len();
     if n == 0 || vel.len() != n || volume.len() != n {
         return Err(bad(
@@ -38,15 +55,9 @@ pub fn kh_mode_amplitude(
     }
     let (mut s, mut c, mut d) = (0.0, 0.0, 0.0);
     for i in 0..n {
-        let (x, y) = (pos[i].x, pos[i].y);
-        let e = if y < 0.5 {
-            (-4.0 * PI * (y - 0.25).abs()).exp()
-        } else {
-            (-4.0 * PI * ((1.0 - y) - 0.25).abs()).exp()
-        };
-        let w = volume[i] * e;
-        s += w * vel[i].y * (4.0 * PI * x).sin();
-        c += w * vel[i].y * (4.0 * PI * x).cos();
+        let w = volume[i] * envelope(pos[i].y);
+        s += w * vel[i].y * (k * pos[i].x).sin();
+        c += w * vel[i].y * (k * pos[i].x).cos();
         d += w;
     }
     if d <= 0.0 || !d.is_finite() {
@@ -66,29 +77,13 @@ pub fn interface_mode_amplitude(
     wavelength: f64,
     y_interface: f64,
 ) -> Result<f64, AnalysisError> {
-    let n = pos.len();
-    if n == 0 || vel.len() != n || volume.len() != n {
-        return Err(bad(
-            "particles",
-            n as f64,
-            "non-empty, equal-length positions, velocities and volumes",
-        ));
-    }
     if !(wavelength > 0.0 && wavelength.is_finite()) {
         return Err(bad("wavelength", wavelength, "(0, inf)"));
     }
     let k = 2.0 * PI / wavelength;
-    let (mut s, mut c, mut d) = (0.0, 0.0, 0.0);
-    for i in 0..n {
-        let w = volume[i] * (-k * (pos[i].y - y_interface).abs()).exp();
-        s += w * vel[i].y * (k * pos[i].x).sin();
-        c += w * vel[i].y * (k * pos[i].x).cos();
-        d += w;
-    }
-    if d <= 0.0 || !d.is_finite() {
-        return Err(bad("volume", d, "positive total weight"));
-    }
-    Ok(2.0 * ((s / d).powi(2) + (c / d).powi(2)).sqrt())
+    mode_projection(pos, vel, volume, k, |y| {
+        (-k * (y - y_interface).abs()).exp()
+    })
 }
 
 /// Vertical kinetic energy Σ ½ m v_y² (validation.md §4.4, the sharp-KH growth measure).

@@ -170,42 +170,59 @@ impl KhMcnally {
 
     /// The initial condition: slots `["outer", "inner"]` (inner = 1/4 ≤ y < 3/4).
     pub fn build(&self) -> Result<Setup, ProblemError> {
-        let n = count("n", self.n, 4)?;
-        non_negative("amplitude", self.amplitude)?;
         positive("width", self.width)?;
-        positive("rho_outer", self.rho_outer)?;
-        positive("rho_inner", self.rho_inner)?;
-        non_negative("speed", self.speed)?;
-        positive("pressure", self.pressure)?;
-        let dx = 1.0 / n as f64;
-        let pts = cubic_lattice::<2>(Vector::<2>::zeros(), Vector::<2>::new(1.0, 1.0), [n, n])?;
-        let particles = pts
-            .into_iter()
-            .map(|p| {
-                let (rho, vx) = self.profile(p.y);
-                SetupParticle {
-                    pos: p,
-                    vel: Vector::<2>::new(vx, self.amplitude * (4.0 * PI * p.x).sin()),
-                    mass: rho * dx * dx,
-                    rho,
-                    pressure: self.pressure,
-                    spacing: dx,
-                    slot: usize::from((0.25..0.75).contains(&p.y)),
-                }
-            })
-            .collect();
-        Ok(Setup {
-            slots: vec!["outer", "inner"],
-            particles,
-            lo: Vector::<2>::zeros(),
-            hi: Vector::<2>::new(1.0, 1.0),
-            periodic: [true, true],
-            walls: vec![],
-            inflow: None,
-            outflow: None,
-            gravity: None,
-        })
+        kh_unit_box(
+            (self.n, self.amplitude, self.pressure),
+            (self.rho_outer, self.rho_inner, self.speed),
+            |y| {
+                let (rho, vx) = self.profile(y);
+                (rho, vx, usize::from((0.25..0.75).contains(&y)))
+            },
+        )
     }
+}
+
+/// Both KH set-ups: an n × n cell-centred lattice on the unit periodic box, masses ρ(y) dx²,
+/// v = (v_x(y), A sin(4πx)), uniform pressure; `state(y)` gives (ρ, v_x, slot).
+fn kh_unit_box(
+    (n, amplitude, pressure): (usize, f64, f64),
+    (rho_outer, rho_inner, speed): (f64, f64, f64),
+    state: impl Fn(f64) -> (f64, f64, usize),
+) -> Result<Setup, ProblemError> {
+    let n = count("n", n, 4)?;
+    non_negative("amplitude", amplitude)?;
+    positive("rho_outer", rho_outer)?;
+    positive("rho_inner", rho_inner)?;
+    non_negative("speed", speed)?;
+    positive("pressure", pressure)?;
+    let dx = 1.0 / n as f64;
+    let pts = cubic_lattice::<2>(Vector::<2>::zeros(), Vector::<2>::new(1.0, 1.0), [n, n])?;
+    let particles = pts
+        .into_iter()
+        .map(|p| {
+            let (rho, vx, slot) = state(p.y);
+            SetupParticle {
+                pos: p,
+                vel: Vector::<2>::new(vx, amplitude * (4.0 * PI * p.x).sin()),
+                mass: rho * dx * dx,
+                rho,
+                pressure,
+                spacing: dx,
+                slot,
+            }
+        })
+        .collect();
+    Ok(Setup {
+        slots: vec!["outer", "inner"],
+        particles,
+        lo: Vector::<2>::zeros(),
+        hi: Vector::<2>::new(1.0, 1.0),
+        periodic: [true, true],
+        walls: vec![],
+        inflow: None,
+        outflow: None,
+        gravity: None,
+    })
 }
 
 /// The FSISPH paper's sharp Kelvin–Helmholtz band (paper §IV-A, validation.md §4.1): ρ_inner
@@ -245,45 +262,17 @@ impl Default for KhSharp {
 impl KhSharp {
     /// The initial condition: slots `["outer", "inner"]`.
     pub fn build(&self) -> Result<Setup, ProblemError> {
-        let n = count("n", self.n, 4)?;
-        non_negative("amplitude", self.amplitude)?;
-        positive("rho_outer", self.rho_outer)?;
-        positive("rho_inner", self.rho_inner)?;
-        non_negative("speed", self.speed)?;
-        positive("pressure", self.pressure)?;
-        let dx = 1.0 / n as f64;
-        let pts = cubic_lattice::<2>(Vector::<2>::zeros(), Vector::<2>::new(1.0, 1.0), [n, n])?;
-        let particles = pts
-            .into_iter()
-            .map(|p| {
-                let inner = p.y > 0.25 && p.y < 0.75;
-                let (rho, vx) = if inner {
-                    (self.rho_inner, self.speed)
+        kh_unit_box(
+            (self.n, self.amplitude, self.pressure),
+            (self.rho_outer, self.rho_inner, self.speed),
+            |y| {
+                if y > 0.25 && y < 0.75 {
+                    (self.rho_inner, self.speed, 1)
                 } else {
-                    (self.rho_outer, -self.speed)
-                };
-                SetupParticle {
-                    pos: p,
-                    vel: Vector::<2>::new(vx, self.amplitude * (4.0 * PI * p.x).sin()),
-                    mass: rho * dx * dx,
-                    rho,
-                    pressure: self.pressure,
-                    spacing: dx,
-                    slot: usize::from(inner),
+                    (self.rho_outer, -self.speed, 0)
                 }
-            })
-            .collect();
-        Ok(Setup {
-            slots: vec!["outer", "inner"],
-            particles,
-            lo: Vector::<2>::zeros(),
-            hi: Vector::<2>::new(1.0, 1.0),
-            periodic: [true, true],
-            walls: vec![],
-            inflow: None,
-            outflow: None,
-            gravity: None,
-        })
+            },
+        )
     }
 }
 
