@@ -203,6 +203,24 @@ fn rayleigh_taylor_grows_at_the_linear_rate_for_psph_and_fsisph_ci_size() {
 }
 
 #[test]
+fn kh_sharp_psph_and_fsisph_grow_the_mode_beyond_sph_ci_size() {
+    // The paper's sharp-KH claim at CI size: 48², t = 2 τ_KH. Measured 2026-12-13:
+    // M(2 τ_KH) = 0.0054 / 0.0325 / 0.165 (SPH / PSPH / FSISPH) — SPH's mode collapses under
+    // its surface-tension error at this resolution while PSPH and FSISPH grow it. (At 32²
+    // PSPH is still below SPH, 0.015 against 0.033: the claim needs ≳ 48² here; 128² is
+    // the ignored test.) Gate: both above 2 × SPH's.
+    let mut m = HashMap::new();
+    for f in ALL {
+        let o = run_problem("kh-sharp", f, &["setup.n=48", "scene.end_time=2.1213"]);
+        let v = o.at("mode_amplitude", 2.1213);
+        eprintln!("kh-sharp 48² {f}: M(2τ) {v:.4}");
+        m.insert(f, v);
+    }
+    assert!(m["psph"] > 2.0 * m["sph"], "{m:?}");
+    assert!(m["fsisph"] > 2.0 * m["sph"], "{m:?}");
+}
+
+#[test]
 fn blob_at_rest_stays_at_rest_and_keeps_its_mass_fraction() {
     // No wind: a 10:1 disk in pressure equilibrium. max |v| after t = 1 below 10 % of the wind
     // sound speed 1.29 for every formulation (classic SPH's interface blip is the largest);
