@@ -7,7 +7,7 @@ use fsisph_runner::StateColumns;
 use sph_core::{Dim, Dimension, Vector};
 use sph_io::{
     Panel, PlotOptions, RenderOptions, Series, SphField, draw_contour, interpolate, plot_profiles,
-    plot_time_series, render_panels_image,
+    render_panels_image, render_time_series_with_reference,
 };
 use sph_kernels::{Kernel, KernelKind};
 use std::collections::BTreeMap;
@@ -264,12 +264,14 @@ pub fn diagnostic_file_name(name: &str, reserved: &[&str]) -> String {
 }
 
 /// One time-series plot per diagnostic column found in any run (one line per run that has
-/// the column, shared axes, legend) into `dir`. Returns diagnostic name → file name.
+/// the column, shared axes, legend) into `dir`, with the scene's `[output] references` value
+/// of that column, if any, as a black horizontal line. Returns diagnostic name → file name.
 pub fn plot_diagnostics(
     dir: &Path,
     scene: &str,
     runs: &[(String, Option<Diagnostics>)],
     reserved: &[&str],
+    references: &BTreeMap<String, f64>,
 ) -> Result<BTreeMap<String, String>, CompareError> {
     let mut names: Vec<&String> = Vec::new();
     for d in runs.iter().filter_map(|(_, d)| d.as_ref()) {
@@ -302,7 +304,22 @@ pub fn plot_diagnostics(
             ..Default::default()
         };
         let file = diagnostic_file_name(name, reserved);
-        plot_time_series(dir.join(&file), &series, &opts)?;
+        let (t0, t1) = pts
+            .iter()
+            .flat_map(|(_, p)| p.iter().map(|q| q.0))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), t| {
+                (a.min(t), b.max(t))
+            });
+        let ref_label = references.get(name).map(|v| format!("reference {v}"));
+        let ref_points: Vec<(f64, f64)> = references
+            .get(name)
+            .map(|v| vec![(t0, *v), (t1, *v)])
+            .unwrap_or_default();
+        let reference = ref_label.as_deref().map(|label| Series {
+            label,
+            points: &ref_points,
+        });
+        render_time_series_with_reference(&series, reference, &opts)?.write_png(dir.join(&file))?;
         out.insert(name.clone(), file);
     }
     Ok(out)

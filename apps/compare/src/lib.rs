@@ -537,7 +537,13 @@ pub fn analyse(
         exact.as_deref(),
     )?;
     let reserved = [field, "report"];
-    let diagnostic_images = plot_diagnostics(dir, &scene.scene.name, &diags, &reserved)?;
+    let diagnostic_images = plot_diagnostics(
+        dir,
+        &scene.scene.name,
+        &diags,
+        &reserved,
+        &scene.output.references,
+    )?;
     if diags.iter().all(|(_, d)| d.is_none()) {
         notes.push("no run wrote diagnostics.csv; no diagnostics plots".into());
     }

@@ -184,6 +184,16 @@ pub fn plot_profiles(
 
 /// Draw a time-series plot (one line per series, with legend) into memory.
 pub fn render_time_series(series: &[Series<'_>], opts: &PlotOptions) -> Result<RgbImage, IoError> {
+    render_time_series_with_reference(series, None, opts)
+}
+
+/// [`render_time_series`] plus an optional reference curve (e.g. a published value as a
+/// horizontal line), drawn first in black so the series stay visible over it.
+pub fn render_time_series_with_reference(
+    series: &[Series<'_>],
+    reference: Option<Series<'_>>,
+    opts: &PlotOptions,
+) -> Result<RgbImage, IoError> {
     if series.is_empty() {
         return Err(IoError::invalid(
             "series",
@@ -191,15 +201,17 @@ pub fn render_time_series(series: &[Series<'_>], opts: &PlotOptions) -> Result<R
         ));
     }
     let mut all = Vec::new();
-    for s in series {
+    let mut items = Vec::new();
+    if let Some(r) = reference {
+        check_finite(r.points, r.label)?;
+        all.extend_from_slice(r.points);
+        items.push(Item::Line(r, REFERENCE_COLOUR));
+    }
+    for (k, s) in series.iter().enumerate() {
         check_finite(s.points, s.label)?;
         all.extend_from_slice(s.points);
+        items.push(Item::Line(*s, series_colour(k)));
     }
-    let items: Vec<Item<'_>> = series
-        .iter()
-        .enumerate()
-        .map(|(k, s)| Item::Line(*s, series_colour(k)))
-        .collect();
     draw(opts, &all, &items)
 }
 
@@ -522,6 +534,47 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn time_series_reference_line_is_drawn_in_black_across_the_plot() {
+        let p: Vec<(f64, f64)> = (0..50).map(|i| (i as f64 * 0.1, i as f64 * 0.01)).collect();
+        let series = [Series {
+            label: "SPH",
+            points: &p,
+        }];
+        let r = [(0.0, 0.25), (4.9, 0.25)];
+        let opts = PlotOptions {
+            width: 500,
+            height: 350,
+            ..Default::default()
+        };
+        let with = render_time_series_with_reference(
+            &series,
+            Some(Series {
+                label: "reference 0.25",
+                points: &r,
+            }),
+            &opts,
+        )
+        .unwrap();
+        let without = render_time_series(&series, &opts).unwrap();
+        // A 2-px line across ~400 px of plot area (plus its legend sample), in black; the
+        // plot without it has only text and the frame in black.
+        let extra = count(&with, REFERENCE_COLOUR) - count(&without, REFERENCE_COLOUR);
+        assert!(extra > 300, "{extra}");
+        assert!(count(&with, series_colour(0)) > 100);
+        assert!(
+            render_time_series_with_reference(
+                &series,
+                Some(Series {
+                    label: "bad",
+                    points: &[(0.0, f64::NAN)],
+                }),
+                &opts,
+            )
+            .is_err()
+        );
     }
 
     #[test]

@@ -822,6 +822,10 @@ pub struct OutputSpec {
     /// scenes with a `[setup]` only; default end_time / 60).
     #[serde(default)]
     pub diagnostics_every: Option<f64>,
+    /// Reference values of diagnostics (e.g. `{ mode_amplitude = 0.148 }`), drawn as
+    /// horizontal lines on the comparison app's time-series plots.
+    #[serde(default)]
+    pub references: std::collections::BTreeMap<String, f64>,
 }
 
 fn d_formats() -> Vec<Format> {
@@ -841,6 +845,7 @@ impl Default for OutputSpec {
             checkpoint_every: None,
             checkpoint_wall_seconds: None,
             diagnostics_every: None,
+            references: std::collections::BTreeMap::new(),
         }
     }
 }

@@ -173,6 +173,7 @@ pub(super) fn validate(s: &Scene) -> Vec<Issue> {
     if let Some(setup) = &s.setup {
         validate_setup(&mut c, s, setup, &names);
     }
+    validate_references(&mut c, s);
 
     // Regions.
     if s.regions.is_empty() && s.setup.is_none() {
@@ -484,5 +485,17 @@ fn validate_setup(c: &mut Checker, s: &Scene, setup: &SetupSpec, names: &BTreeSe
     }
     if let Some(e) = s.output.diagnostics_every {
         c.positive("output.diagnostics_every", e);
+    }
+}
+
+/// `[output] references`: finite values.
+fn validate_references(c: &mut Checker, s: &Scene) {
+    for (name, v) in &s.output.references {
+        c.range(
+            &format!("output.references.{name}"),
+            *v,
+            "(-inf, inf)",
+            f64::is_finite,
+        );
     }
 }
