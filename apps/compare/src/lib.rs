@@ -603,14 +603,14 @@ pub fn compare(
     let field = resolve_field(&scene, opts.field.as_deref())?;
     let dir = opts.out_dir.clone();
     if opts.report_only {
-        let report = analyse(
-            source,
-            &scene,
-            &dir,
-            &opts.formulations,
-            &field,
-            opts.schedule,
-        )?;
+        // The runs were made earlier: keep the schedule their report recorded (the flag's
+        // default would mislabel a sequential comparison as concurrent).
+        let schedule = std::fs::read_to_string(dir.join("report.json"))
+            .ok()
+            .and_then(|t| serde_json::from_str::<Report>(&t).ok())
+            .and_then(|r| r.schedule.parse().ok())
+            .unwrap_or(opts.schedule);
+        let report = analyse(source, &scene, &dir, &opts.formulations, &field, schedule)?;
         return Ok(Outcome::Finished {
             dir,
             report: Box::new(report),

@@ -260,6 +260,15 @@ fn two_material_2d_panels_boundary_diagnostics_and_report_only() {
     assert!(r["notes"].as_array().unwrap().is_empty());
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(md.contains("![mixing](mixing.png)"), "{md}");
+    // A rebuild without `--schedule` keeps the schedule the runs were made with.
+    let o = compare(&[
+        scene.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--report-only",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(report(&dir)["schedule"], "sequential");
     std::fs::remove_dir_all(&out).unwrap();
 }
 
