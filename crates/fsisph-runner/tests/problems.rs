@@ -316,11 +316,13 @@ fn check_water_column(o: &Outcome) {
         "{:?}",
         o.col("air_inside_water")
     );
-    // The centroid moves downstream monotonically (after the shock arrives it only
-    // accelerates; before, it is still, up to round-off of 1e-12 m).
+    // The centroid moves downstream monotonically once the shock arrives (~11 µs). Before,
+    // the at-rest transient of the air next to the interface (docs/validation.md) jiggles the
+    // column by < 1 nm (measured −6.2e-10 m at 15 rings/radius); 1e-7 m tolerance is 0.2 % of
+    // the 4.7e-5 m the centroid moves by 1 t* and far above that jiggle.
     let c = o.col("centroid_x");
     for w in c.windows(2) {
-        assert!(w[1] >= w[0] - 1e-12, "{c:?}");
+        assert!(w[1] >= w[0] - 1e-7, "{c:?}");
     }
     assert!(c.last().unwrap() > &c[0], "{c:?}");
 }
