@@ -88,6 +88,27 @@ pub struct Setup {
     pub gravity: Option<Vector<2>>,
 }
 
+impl Setup {
+    /// A set-up in a box periodic along both axes, with no walls, open planes or gravity.
+    fn periodic_box(
+        slots: Vec<&'static str>,
+        particles: Vec<SetupParticle>,
+        hi: Vector<2>,
+    ) -> Self {
+        Self {
+            slots,
+            particles,
+            lo: Vector::<2>::zeros(),
+            hi,
+            periodic: [true, true],
+            walls: vec![],
+            inflow: None,
+            outflow: None,
+            gravity: None,
+        }
+    }
+}
+
 fn count(name: &'static str, n: usize, min: usize) -> Result<usize, ProblemError> {
     if n >= min {
         Ok(n)
@@ -212,17 +233,11 @@ fn kh_unit_box(
             }
         })
         .collect();
-    Ok(Setup {
-        slots: vec!["outer", "inner"],
+    Ok(Setup::periodic_box(
+        vec!["outer", "inner"],
         particles,
-        lo: Vector::<2>::zeros(),
-        hi: Vector::<2>::new(1.0, 1.0),
-        periodic: [true, true],
-        walls: vec![],
-        inflow: None,
-        outflow: None,
-        gravity: None,
-    })
+        Vector::<2>::new(1.0, 1.0),
+    ))
 }
 
 /// The FSISPH paper's sharp Kelvin–Helmholtz band (paper §IV-A, validation.md §4.1): ρ_inner
@@ -537,17 +552,11 @@ impl Blob {
                 slot: 1,
             });
         }
-        Ok(Setup {
-            slots: vec!["wind", "blob"],
+        Ok(Setup::periodic_box(
+            vec!["wind", "blob"],
             particles,
-            lo: Vector::<2>::zeros(),
-            hi: Vector::<2>::new(self.length, self.height),
-            periodic: [true, true],
-            walls: vec![],
-            inflow: None,
-            outflow: None,
-            gravity: None,
-        })
+            Vector::<2>::new(self.length, self.height),
+        ))
     }
 }
 
