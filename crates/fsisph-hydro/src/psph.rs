@@ -18,7 +18,7 @@ use crate::fsisph::kinematics::{
     KinAcc, finish_kinematics, lag_promote, restore_tensors, save_tensors, summation_density,
 };
 use crate::smoothing::{IdealH, SmoothingConfig};
-use crate::sph::dt_vote_all;
+use crate::sph::{DensitySum, dt_vote_all};
 use crate::viscosity::{ArtificialViscosity, ViscosityPair, balsara_factors};
 use rayon::prelude::*;
 use sph_core::{Dim, Dimension, Tensor, Vector};
@@ -30,6 +30,13 @@ use sph_kernels::Kernel;
 pub struct PsphConfig {
     /// Smoothing-length update settings (n_perh also sets the time-step length scale).
     pub smoothing: SmoothingConfig,
+    /// Form of the summation density (default: the reference code's scatter form, spec §3.2
+    /// "same scatter form as SPH"). PSPH's forces do not use ρ, but its viscosity, velocity
+    /// gradient and ideal h do: at N = 100 the planar-Noh L1(ρ) (quintic spline, n_perh 1.35)
+    /// is 0.0616 with the scatter form and 0.0752 with the gather form, against the reference
+    /// code's 0.0607.
+    #[serde(default)]
+    pub density_sum: DensitySum,
 }
 
 /// PSPH over kernel `K` and viscosity `Q`.
@@ -207,11 +214,18 @@ where
         self.kernel.extent()
     }
 
-    /// Summation density (gather, as classic SPH) for summation materials; PSPH's forces do
-    /// not use ρ, but continuity, the viscosity and the ideal h do.
+    /// Summation density (the form of [`PsphConfig::density_sum`]) for summation materials;
+    /// PSPH's forces do not use ρ, but continuity, the viscosity and the ideal h do.
     fn pre_step(&mut self, sys: &HydroSystem<'_, D>, rho: &mut [f64]) -> Result<(), HydroError> {
         Self::gammas(sys)?;
-        summation_density(sys, &PairGeometry::of(sys, &self.kernel), false, rho);
+        let scatter = self.config.density_sum == DensitySum::Scatter;
+        summation_density(
+            sys,
+            &PairGeometry::of(sys, &self.kernel),
+            false,
+            scatter,
+            rho,
+        );
         Ok(())
     }
 

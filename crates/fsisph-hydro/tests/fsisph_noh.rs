@@ -3,12 +3,14 @@
 //! the reference code's windowed-mean norm over [0.05, 0.35] (`spheral_gridpnorm`), against
 //! Spheral's `Noh-planar-1d.py` LnormRef: SPH 0.053764, PSPH 0.060679, FSISPH 0.080318.
 //!
-//! Measured (2026-12-13): SPH 0.05381, PSPH 0.07523, FSISPH paper 0.06509, hllc 0.06508.
-//! SPH reproduces the reference code (within 0.1 %) and FSISPH beats it; PSPH does not meet
-//! its reference value (the gate) and is asserted only against validation.md §3.4's
-//! looser gate 0.10 — recorded as an open problem in docs/validation.md.
+//! Measured (2026-12-14): SPH 0.05381, PSPH 0.06163 (scatter density sum, the reference
+//! code's form; 0.07523 with the gather form), FSISPH paper 0.06509, hllc 0.06508. SPH
+//! reproduces the reference code (within 0.1 %) and FSISPH beats it; PSPH is 1.6 % above its
+//! reference value (the gate is "below"), so it is asserted within 3 % of it —
+//! recorded as an open problem in docs/validation.md.
 
 mod fsisph_support;
+use fsisph_hydro::{DensitySum, Psph, PsphConfig, SmoothingConfig};
 use fsisph_support::*;
 use sph_kernels::KernelKind;
 
@@ -34,9 +36,27 @@ fn noh_planar_fsisph_beats_the_reference_code() {
 }
 
 #[test]
-fn noh_planar_psph_within_the_loose_gate() {
-    // validation.md §3.4: ρ L1 < 0.10 for every formulation. The stricter gate (below the
-    // reference code's 0.0607) fails at 0.0752: see docs/validation.md.
+fn noh_planar_psph_within_three_percent_of_the_reference_code() {
+    // The gate (below the reference code's 0.060679) fails by 1.6 % (0.06163): the
+    // bound is the reference value + 3 %, a reproduction tolerance that still catches the
+    // gather-form density (0.0752, +24 %) and validation.md §3.4's loose gate (0.10).
     let l1 = noh(Form::Psph);
-    assert!(l1 < 0.10, "{l1}");
+    assert!(l1 < 0.060679 * 1.03, "{l1}");
+}
+
+#[test]
+fn noh_planar_psph_gather_density_is_worse() {
+    // The textbook gather form of the density sum smears the shock more (0.0752).
+    let config = PsphConfig {
+        density_sum: DensitySum::Gather,
+        smoothing: SmoothingConfig {
+            n_per_h: 1.35,
+            ..Default::default()
+        },
+    };
+    let q = noh_viscosity(1.35, 2.0, 2.0);
+    let f = AnyForm::Psph(Psph::new(KernelKind::QuinticSpline, q, config));
+    let l1 = run_noh_with(f, 100, 1.35);
+    eprintln!("psph (gather density): Noh L1(rho) = {l1:.5}");
+    assert!(l1 > 0.070, "{l1}");
 }

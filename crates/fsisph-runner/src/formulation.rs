@@ -2,11 +2,11 @@
 
 use crate::RunError;
 use fsisph_hydro::{
-    AnyViscosity, ClassicSph, Formulation, Fsisph, FsisphConfig, LimitedMonaghanGingold,
-    MonaghanGingold, Psph, PsphConfig, SmoothingConfig, SphConfig,
+    AnyViscosity, ClassicSph, DensitySum, Formulation, Fsisph, FsisphConfig,
+    LimitedMonaghanGingold, MonaghanGingold, Psph, PsphConfig, SmoothingConfig, SphConfig,
 };
 use sph_core::{Dim, Dimension};
-use sph_io::scene::{FormulationName, Scene, ViscosityKind};
+use sph_io::scene::{DensitySumSpec, FormulationName, Scene, ViscosityKind};
 use sph_kernels::{Kernel, KernelKind};
 
 /// A formulation chosen at run time. `Box<dyn Formulation<D>>` implements the trait by
@@ -50,11 +50,16 @@ where
             Kernel::<D>::extent(&scene.kernel.kind),
         )),
     };
+    let density_sum = match scene.sph.density_sum {
+        DensitySumSpec::Scatter => DensitySum::Scatter,
+        DensitySumSpec::Gather => DensitySum::Gather,
+    };
     match scene.scene.formulation {
         FormulationName::Sph => {
             let cfg = SphConfig {
                 grad_h: scene.sph.grad_h,
                 xsph: scene.sph.xsph,
+                density_sum,
                 smoothing,
                 ..SphConfig::default()
             };
@@ -69,7 +74,10 @@ where
             let psph = Psph::<D, KernelKind, AnyViscosity>::new(
                 scene.kernel.kind,
                 viscosity(scene),
-                PsphConfig { smoothing },
+                PsphConfig {
+                    smoothing,
+                    density_sum,
+                },
             );
             Ok(Box::new(psph))
         }

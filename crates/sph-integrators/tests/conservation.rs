@@ -30,7 +30,10 @@ fn formulation(name: &str) -> Box<dyn fsisph_hydro::Formulation<2>> {
         "psph" => Box::new(fsisph_hydro::Psph::<2, _, _>::new(
             KernelKind::WendlandC4,
             q,
-            fsisph_hydro::PsphConfig { smoothing },
+            fsisph_hydro::PsphConfig {
+                smoothing,
+                ..Default::default()
+            },
         )),
         preset => {
             let mut cfg = fsisph_hydro::FsisphConfig::preset(preset).unwrap();

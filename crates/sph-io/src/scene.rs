@@ -518,6 +518,21 @@ pub struct SphSpec {
     /// XSPH coefficient in [0, 1] (default 0 = off).
     #[serde(default)]
     pub xsph: f64,
+    /// Form of the summation density of classic SPH and PSPH (default `scatter`, the
+    /// reference code's; FSISPH always sums with its own h).
+    #[serde(default)]
+    pub density_sum: DensitySumSpec,
+}
+
+/// `[sph] density_sum`: which smoothing length weighs a neighbour in the density sum.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DensitySumSpec {
+    /// ρ_i = m_i W(0, h_i) + Σ_j m_j W(r_ij, h_j) (the reference code's SPH and PSPH form).
+    #[default]
+    Scatter,
+    /// ρ_i = Σ_j m_j W(r_ij, h_i) (textbook gather form).
+    Gather,
 }
 
 impl Default for SphSpec {
@@ -525,6 +540,7 @@ impl Default for SphSpec {
         Self {
             grad_h: true,
             xsph: 0.0,
+            density_sum: DensitySumSpec::Scatter,
         }
     }
 }

@@ -118,14 +118,16 @@ pub(crate) fn finish_kinematics<const D: usize>(
 }
 
 /// Summation density for the real particles of materials with [`DensityUpdate::Summation`]:
-/// ρ_i = m_i W(0, h_i) + Σ_j m̂_j W(r_ij, h_i) (gather with h_i). With `fsi` the neighbours
-/// of another material count with i's own mass, m̂_j = m_i (the reference code's
-/// FSISumMassDensity, spec §1.8: no smearing of the density across a contact); otherwise
-/// m̂_j = m_j (textbook SPH).
+/// ρ_i = m_i W(0, h_i) + Σ_j m̂_j W(r_ij, h), with h = h_i (gather, `scatter = false`) or
+/// h = h_j (scatter, the reference code's SPH and PSPH form, spec §3.1–3.2). With `fsi` the
+/// neighbours of another material count with i's own mass, m̂_j = m_i (the reference code's
+/// FSISumMassDensity, spec §1.8, always a gather: no smearing of the density across a
+/// contact); otherwise m̂_j = m_j (textbook SPH).
 pub(crate) fn summation_density<const D: usize, K: Kernel<D>>(
     sys: &HydroSystem<'_, D>,
     geo: &PairGeometry<'_, D, K>,
     fsi: bool,
+    scatter: bool,
     rho: &mut [f64],
 ) {
     let part = sys.particles;
@@ -149,7 +151,7 @@ pub(crate) fn summation_density<const D: usize, K: Kernel<D>>(
                 } else {
                     mass[p.j]
                 };
-                sum += m * p.w_i;
+                sum += m * if scatter { p.w_j } else { p.w_i };
             });
             *r = sum;
         });

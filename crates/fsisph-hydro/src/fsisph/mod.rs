@@ -606,7 +606,7 @@ where
     /// FSI summation density (spec §1.8) for materials with summation density: neighbours of
     /// another material count with i's own mass; continuity materials keep their ρ.
     fn pre_step(&mut self, sys: &HydroSystem<'_, D>, rho: &mut [f64]) -> Result<(), HydroError> {
-        summation_density(sys, &PairGeometry::of(sys, &self.kernel), true, rho);
+        summation_density(sys, &PairGeometry::of(sys, &self.kernel), true, false, rho);
         Ok(())
     }
 

@@ -275,6 +275,26 @@ pub fn run_sod(form: Form, n_left: usize) -> SodResult {
 /// Planar Noh (validation.md §3.2) with the given kernel, n_perh and limited-viscosity
 /// coefficients; returns L1(ρ) in the reference code's windowed-mean norm over [0.05, 0.35].
 pub fn run_noh(form: Form, n: usize, kernel: KernelKind, n_per_h: f64, c_l: f64, c_q: f64) -> f64 {
+    let f = AnyForm::with_kernel(form, kernel, n_per_h, noh_viscosity(n_per_h, c_l, c_q));
+    run_noh_with(f, n, n_per_h)
+}
+
+/// The limited Monaghan–Gingold viscosity of the planar Noh runs.
+pub fn noh_viscosity(n_per_h: f64, c_l: f64, c_q: f64) -> AnyViscosity {
+    AnyViscosity::Limited(LimitedMonaghanGingold::new(
+        MonaghanGingold {
+            c_l,
+            c_q,
+            balsara: false,
+            epsilon2: 1e-2,
+        },
+        n_per_h,
+    ))
+}
+
+/// Planar Noh (N particles, n_per_h for the initial h) with a ready formulation: L1(ρ) at
+/// t = 0.6 in the reference code's windowed norm.
+pub fn run_noh_with(f: AnyForm<1>, n: usize, n_per_h: f64) -> f64 {
     let gamma = 5.0 / 3.0;
     let mut materials = Materials::new();
     materials.add("gas", gas(gamma)).unwrap();
@@ -291,16 +311,6 @@ pub fn run_noh(form: Form, n: usize, kernel: KernelKind, n_per_h: f64, c_l: f64,
             material: MaterialId(0),
         });
     }
-    let q = AnyViscosity::Limited(LimitedMonaghanGingold::new(
-        MonaghanGingold {
-            c_l,
-            c_q,
-            balsara: false,
-            epsilon2: 1e-2,
-        },
-        n_per_h,
-    ));
-    let f = AnyForm::with_kernel(form, kernel, n_per_h, q);
     let mut sim = Simulation::new(
         p,
         materials,
