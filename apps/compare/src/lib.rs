@@ -80,7 +80,7 @@ pub use report::{
     core_us_per_particle_step,
 };
 
-use fsisph_runner::{ProgressFn, RunError, RunOptions, RunOutcome, SceneEntry};
+use fsisph_runner::{AnyCheckpoint, ProgressFn, RunError, RunOptions, RunOutcome, SceneEntry};
 use sph_io::IoError;
 use sph_io::scene::{RENDER_FIELDS, Scene, SceneError, SceneSource};
 use std::fmt;
@@ -151,6 +151,17 @@ pub enum CompareError {
         path: PathBuf,
         /// What is wrong.
         message: String,
+    },
+    /// `--resume` found a checkpoint of a different scene or overrides in a run directory.
+    #[error(
+        "--resume: {} holds a run of another scene set-up ({found}); allowed: the same scene file and --set overrides as the comparison being resumed, or a fresh --out directory",
+        .path.display()
+    )]
+    ResumeMismatch {
+        /// The checkpoint.
+        path: PathBuf,
+        /// What the checkpoint holds.
+        found: String,
     },
     /// A value to be written to the report is not finite.
     #[error("report: {what} is {value}; must be finite")]
@@ -353,6 +364,11 @@ pub struct CompareOptions {
     /// Do not run: rebuild the images and reports from the run directories already in
     /// `out_dir` (e.g. after resuming stopped runs with `fsisph resume`).
     pub report_only: bool,
+    /// Continue an interrupted comparison in `out_dir`: a formulation whose run finished
+    /// (its `summary.json` reaches the scene's end time) is kept, one with a
+    /// `checkpoint.bin` continues from it (bitwise the run it would have been), the others
+    /// start from t = 0.
+    pub resume: bool,
 }
 
 impl CompareOptions {
@@ -366,8 +382,61 @@ impl CompareOptions {
             field: None,
             stop: None,
             report_only: false,
+            resume: false,
         }
     }
+}
+
+/// What `--resume` does with one formulation's run directory.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ResumeAction {
+    /// The run finished: keep it.
+    Keep,
+    /// Continue from this checkpoint.
+    Continue(PathBuf),
+    /// Nothing usable: run from t = 0.
+    Fresh,
+}
+
+/// Decide what `--resume` does with `dir` (the run directory of formulation `f` for scene
+/// `source`): a checkpoint must hold exactly this formulation's scene source (file text and
+/// overrides), else the directory belongs to another comparison and this is an error.
+pub fn resume_action(
+    dir: &Path,
+    source: &SceneSource,
+    scene: &Scene,
+    f: &str,
+) -> Result<ResumeAction, CompareError> {
+    let ck = dir.join("checkpoint.bin");
+    let want = formulation_source(source, f);
+    let checkpoint = if ck.is_file() {
+        let c = AnyCheckpoint::read(&ck).map_err(|e| CompareError::File {
+            path: ck.clone(),
+            message: e.to_string(),
+        })?;
+        let got = c.source();
+        if got.text != want.text || got.overrides != want.overrides {
+            return Err(CompareError::ResumeMismatch {
+                path: ck,
+                found: format!("{} with overrides {:?}", got.file, got.overrides),
+            });
+        }
+        Some(ck)
+    } else {
+        None
+    };
+    // Finished: the summary of this scene and formulation reaches the end time (the last
+    // step lands on it exactly; the relative margin only absorbs its printing).
+    let finished = sph_io::read_summary(&dir.join("summary.json")).is_ok_and(|s| {
+        s.formulation == f
+            && s.scene == scene.scene.name
+            && s.end_time >= scene.scene.end_time * (1.0 - 1e-12)
+    });
+    Ok(match (finished, checkpoint) {
+        (true, _) => ResumeAction::Keep,
+        (false, Some(ck)) => ResumeAction::Continue(ck),
+        (false, None) => ResumeAction::Fresh,
+    })
 }
 
 /// How a comparison ended without error.
@@ -401,45 +470,55 @@ pub fn formulation_source(source: &SceneSource, formulation: &str) -> SceneSourc
     SceneSource::new(source.file.clone(), source.text.clone(), overrides)
 }
 
-/// Run every formulation of `opts` on `source` into `opts.out_dir/<f>/` with the threads of
-/// [`thread_plan`]; returns each run's result in the order of `opts.formulations`.
+/// Run the formulations `runs` (each with its [`ResumeAction`]: `Fresh` or `Continue`) on
+/// `source` into `opts.out_dir/<f>/` with the threads of [`thread_plan`]; returns each run's
+/// result in the order given.
 pub fn run_formulations(
     source: &SceneSource,
     opts: &CompareOptions,
+    runs: &[(String, ResumeAction)],
     progress: ProgressFactory<'_>,
 ) -> Vec<(String, Result<RunOutcome, RunError>)> {
     let total = opts.threads.unwrap_or_else(|| {
         std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
     });
-    let plan = thread_plan(opts.schedule, total, opts.formulations.len());
-    let jobs: Vec<(String, SceneSource, RunOptions)> = opts
-        .formulations
+    let plan = thread_plan(opts.schedule, total, runs.len());
+    let jobs: Vec<(String, SceneSource, RunOptions, Option<PathBuf>)> = runs
         .iter()
         .zip(plan)
-        .map(|(f, threads)| {
+        .map(|((f, action), threads)| {
             let run_opts = RunOptions {
                 out_dir: Some(opts.out_dir.join(f)),
                 threads: Some(threads),
                 progress: progress(f),
                 stop: opts.stop.clone(),
             };
-            (f.clone(), formulation_source(source, f), run_opts)
+            let from = match action {
+                ResumeAction::Continue(ck) => Some(ck.clone()),
+                _ => None,
+            };
+            (f.clone(), formulation_source(source, f), run_opts, from)
         })
         .collect();
+    let go = |src: &SceneSource, o: RunOptions, from: Option<PathBuf>| match from {
+        Some(ck) => fsisph_runner::resume(&ck, o),
+        None => fsisph_runner::run(src, o),
+    };
     match opts.schedule {
         // After a stop, later runs still start and checkpoint at once, so that every
         // formulation can be resumed the same way.
         Schedule::Sequential => jobs
             .into_iter()
-            .map(|(f, src, o)| {
-                let r = fsisph_runner::run(&src, o);
+            .map(|(f, src, o, from)| {
+                let r = go(&src, o, from);
                 (f, r)
             })
             .collect(),
         Schedule::Concurrent => std::thread::scope(|s| {
+            let go = &go;
             let handles: Vec<_> = jobs
                 .into_iter()
-                .map(|(f, src, o)| (f, s.spawn(move || fsisph_runner::run(&src, o))))
+                .map(|(f, src, o, from)| (f, s.spawn(move || go(&src, o, from))))
                 .collect();
             handles
                 .into_iter()
@@ -617,17 +696,38 @@ pub fn compare(
             failed: Vec::new(),
         });
     }
-    let results = run_formulations(source, opts, progress);
-    let mut finished = Vec::new();
+    let mut runs = Vec::new();
+    let mut kept = Vec::new();
+    for f in &opts.formulations {
+        let action = if opts.resume {
+            resume_action(&dir.join(f), source, &scene, f)?
+        } else {
+            ResumeAction::Fresh
+        };
+        if action == ResumeAction::Keep {
+            kept.push(f.clone());
+        } else {
+            runs.push((f.clone(), action));
+        }
+    }
+    let results = run_formulations(source, opts, &runs, progress);
+    let mut done = kept;
     let mut checkpoints = Vec::new();
     let mut failed = Vec::new();
     for (f, r) in results {
         match r {
-            Ok(RunOutcome::Finished(_)) => finished.push(f),
+            Ok(RunOutcome::Finished(_)) => done.push(f),
             Ok(RunOutcome::Stopped { checkpoint, .. }) => checkpoints.push((f, checkpoint)),
             Err(source) => failed.push((f, source)),
         }
     }
+    // In the order of --formulations, kept (--resume) and new runs alike.
+    let finished: Vec<String> = opts
+        .formulations
+        .iter()
+        .filter(|f| done.contains(f))
+        .cloned()
+        .collect();
     if !checkpoints.is_empty() {
         return Ok(Outcome::Stopped {
             dir,

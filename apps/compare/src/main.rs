@@ -5,7 +5,7 @@
 //! ```text
 //! compare [SCENE.toml | --problem NAME] [--formulations sph,psph,fsisph] [--set key=value ...]
 //!         [--out DIR] [--threads N] [--schedule sequential|concurrent] [--field rho]
-//!         [--report-only]
+//!         [--report-only | --resume]
 //! compare --list
 //! ```
 //!
@@ -72,8 +72,14 @@ struct Cli {
     field: Option<String>,
     /// Do not run; rebuild images and reports from the run directories in the output
     /// directory (e.g. after `fsisph resume` of stopped runs).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "resume")]
     report_only: bool,
+    /// Continue an interrupted comparison in the output directory: finished runs are kept,
+    /// runs with a checkpoint continue from it, the others start (same scene and --set
+    /// overrides required). With `[output] checkpoint_wall_seconds` a killed comparison
+    /// loses at most that much work.
+    #[arg(long)]
+    resume: bool,
 }
 
 /// One bar per formulation on stderr (hidden when stderr is not a terminal).
@@ -174,6 +180,7 @@ fn run(cli: Cli) -> Result<ExitCode, CompareError> {
         field: cli.field.clone(),
         stop: Some(stop),
         report_only: cli.report_only,
+        resume: cli.resume,
     };
     let outcome = compare(&source, &opts, &factory);
     for b in bars.values() {
@@ -236,7 +243,7 @@ fn run(cli: Cli) -> Result<ExitCode, CompareError> {
                 .map(|s| format!(" --set '{s}'"))
                 .collect();
             println!(
-                "then rebuild the comparison with: compare {scene_arg}{sets} --formulations {} --out {} --report-only",
+                "or continue them all and write the comparison with: compare {scene_arg}{sets} --formulations {} --out {} --resume",
                 opts.formulations.join(","),
                 dir.display()
             );

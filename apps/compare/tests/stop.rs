@@ -91,3 +91,97 @@ fn stopped_runs_resume_and_report_only_completes_the_comparison() {
     assert!(dir.join("rho.png").is_file() && dir.join("report.md").is_file());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `resume`: a stopped comparison continues from its checkpoints (a finished run is kept, a
+/// checkpointed one continues, a missing one starts) and ends with the same final states as an
+/// uninterrupted comparison, bitwise; a directory of another set-up is refused.
+#[test]
+fn resume_continues_a_stopped_comparison_bitwise() {
+    let sod = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sod.toml");
+    let source = SceneSource::read(
+        &sod,
+        vec!["regions.0.n=[50]".into(), "scene.end_time=0.02".into()],
+    )
+    .unwrap();
+    let base = std::env::temp_dir().join(format!("compare-resume-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&base);
+    let (whole, parts) = (base.join("whole"), base.join("parts"));
+    let Outcome::Finished { failed, .. } = compare(
+        &source,
+        &CompareOptions {
+            threads: Some(2),
+            ..CompareOptions::new(&whole)
+        },
+        &|_| None,
+    )
+    .unwrap() else {
+        panic!("the uninterrupted comparison stopped");
+    };
+    assert!(failed.is_empty());
+    // Stopped before the first step: three checkpoints at t = 0.
+    let stopped = CompareOptions {
+        threads: Some(2),
+        stop: Some(Arc::new(AtomicBool::new(true))),
+        ..CompareOptions::new(&parts)
+    };
+    assert!(matches!(
+        compare(&source, &stopped, &|_| None).unwrap(),
+        Outcome::Stopped { .. }
+    ));
+    // SPH finishes on its own (kept by resume); PSPH's directory is removed (started again).
+    let sph = resume(
+        &parts.join("sph").join("checkpoint.bin"),
+        RunOptions {
+            threads: Some(1),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(matches!(sph, RunOutcome::Finished(_)));
+    let sph_summary = std::fs::read(parts.join("sph").join("summary.json")).unwrap();
+    std::fs::remove_dir_all(parts.join("psph")).unwrap();
+    let resumed = CompareOptions {
+        threads: Some(2),
+        resume: true,
+        ..CompareOptions::new(&parts)
+    };
+    let Outcome::Finished { report, failed, .. } = compare(&source, &resumed, &|_| None).unwrap()
+    else {
+        panic!("resume stopped");
+    };
+    assert!(failed.is_empty());
+    let names: Vec<&str> = report.runs.iter().map(|r| r.formulation.as_str()).collect();
+    assert_eq!(names, ["sph", "psph", "fsisph"]);
+    // The kept run was not run again.
+    assert_eq!(
+        std::fs::read(parts.join("sph").join("summary.json")).unwrap(),
+        sph_summary
+    );
+    for f in ["sph", "psph", "fsisph"] {
+        let a = std::fs::read(whole.join(f).join("final.csv")).unwrap();
+        let b = std::fs::read(parts.join(f).join("final.csv")).unwrap();
+        assert!(a == b, "{f}: resumed final state differs");
+    }
+    // Another set-up in the same directory: the checkpoint is refused, naming it.
+    let stopped_again = CompareOptions {
+        threads: Some(2),
+        stop: Some(Arc::new(AtomicBool::new(true))),
+        ..CompareOptions::new(&parts)
+    };
+    assert!(matches!(
+        compare(&source, &stopped_again, &|_| None).unwrap(),
+        Outcome::Stopped { .. }
+    ));
+    let other = SceneSource::read(
+        &sod,
+        vec!["regions.0.n=[60]".into(), "scene.end_time=0.02".into()],
+    )
+    .unwrap();
+    let e = compare(&other, &resumed, &|_| None).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        e.is_input_error() && msg.contains("--resume") && msg.contains("checkpoint.bin"),
+        "{msg}"
+    );
+    std::fs::remove_dir_all(&base).unwrap();
+}
