@@ -427,7 +427,7 @@ pub fn resume_action(
     };
     // Finished: the summary of this scene and formulation reaches the end time (the last
     // step lands on it exactly; the relative margin only absorbs its printing).
-    let finished = sph_io::read_summary(&dir.join("summary.json")).is_ok_and(|s| {
+    let finished = sph_io::read_summary(dir.join("summary.json")).is_ok_and(|s| {
         s.formulation == f
             && s.scene == scene.scene.name
             && s.end_time >= scene.scene.end_time * (1.0 - 1e-12)
