@@ -134,10 +134,10 @@ impl NeighborList {
 /// How a search writes its rows into the compressed table.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum FillStrategy {
-    /// One pass: each fixed-size chunk of particles appends its rows to its own buffer, then the
-    /// buffers are copied into the table. Distance tests are done once; the rows are written
-    /// twice and memory peaks at about the table size plus one chunk buffer per thread
-    /// beyond the table while the buffers are copied and freed.
+    /// One pass: each fixed-size chunk of particles appends its rows to its own buffer, and
+    /// the buffers are appended to the table in waves of a few chunks per thread, then reused.
+    /// Distance tests are done once; the rows are written twice and memory peaks at the table
+    /// plus one wave's buffers (about an eighth of the table, at most 16 chunks per thread).
     #[default]
     Buffered,
     /// Two passes: count every row, prefix-sum the counts, then search again and write each row
@@ -168,51 +168,65 @@ where
     out.sorted = false;
     match strategy {
         FillStrategy::Buffered => {
-            let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..nchunks)
-                .into_par_iter()
-                .map(|c| {
-                    let r = range(c);
-                    let mut row_fn = make_row();
-                    let len = r.len();
-                    let mut lens = Vec::with_capacity(len);
-                    let mut data = Vec::new();
-                    for (k, i) in r.enumerate() {
-                        let before = data.len();
-                        row_fn(i, &mut data);
-                        lens.push((data.len() - before) as u32);
-                        if k == 31 {
-                            // Size the buffer once from the first rows instead of growing it
-                            // by doubling (each growth copies the buffer). Capacity only: the
-                            // contents do not depend on it.
-                            data.reserve((data.len() * len / 32) * 9 / 8);
-                        }
-                    }
-                    (lens, data)
-                })
-                .collect();
+            // Waves of chunks: each wave fills a pool of chunk buffers in parallel, then
+            // appends them to the table in chunk order and reuses them for the next wave. The
+            // transient memory is one wave's buffers (a few MB), not a second table, and a
+            // reused table keeps its allocation. The wave size only schedules the work: rows
+            // and their order are those of the chunks, whatever the thread count.
+            // At most an eighth of the chunks per wave (the transient stays under ~1/8 of
+            // the table), at least 2 per thread (balance), at most 16 per thread (barriers).
+            let threads = rayon::current_num_threads();
+            let wave = (nchunks / 8)
+                .clamp(2 * threads, 16 * threads)
+                .min(nchunks)
+                .max(1);
+            let mut pool: Vec<(Vec<u32>, Vec<u32>)> = vec![(Vec::new(), Vec::new()); wave];
+            // No zero-fill: the rows are appended.
+            out.neighbors.clear();
             let mut acc = 0usize;
             let mut k = 1;
-            for (lens, _) in &chunks {
-                for &l in lens {
-                    acc += l as usize;
-                    out.offsets[k] = acc;
-                    k += 1;
+            for w0 in (0..nchunks).step_by(wave) {
+                let w1 = (w0 + wave).min(nchunks);
+                pool[..w1 - w0]
+                    .par_iter_mut()
+                    .enumerate()
+                    .for_each(|(q, (lens, data))| {
+                        let r = range(w0 + q);
+                        let len = r.len();
+                        let mut row_fn = make_row();
+                        lens.clear();
+                        data.clear();
+                        for (k, i) in r.enumerate() {
+                            let before = data.len();
+                            row_fn(i, data);
+                            lens.push((data.len() - before) as u32);
+                            if k == 31 {
+                                // Size the buffer once from the first rows instead of growing
+                                // it by doubling (each growth copies the buffer). Capacity
+                                // only: the contents do not depend on it.
+                                data.reserve((data.len() * len / 32) * 9 / 8);
+                            }
+                        }
+                    });
+                let filled = &pool[..w1 - w0];
+                if w0 == 0 {
+                    // Size the table from the first wave's mean row (+5 %) so that it grows
+                    // at most rarely; a reused table usually has the room already.
+                    let rows: usize = filled.iter().map(|(l, _)| l.len()).sum();
+                    let entries: usize = filled.iter().map(|(_, d)| d.len()).sum();
+                    let want = (entries as f64 / rows.max(1) as f64 * n as f64 * 1.05) as usize;
+                    out.neighbors
+                        .reserve(want.saturating_sub(out.neighbors.len()));
+                }
+                for (lens, data) in filled {
+                    for &l in lens {
+                        acc += l as usize;
+                        out.offsets[k] = acc;
+                        k += 1;
+                    }
+                    out.neighbors.extend_from_slice(data);
                 }
             }
-            // No clear(): every entry below is overwritten by the copy, so a reused table only
-            // zero-fills what it grows by.
-            out.neighbors.resize(acc, 0);
-            let mut dst: Vec<&mut [u32]> = Vec::with_capacity(nchunks);
-            let mut rest: &mut [u32] = &mut out.neighbors;
-            for (_, data) in &chunks {
-                let (head, tail) = rest.split_at_mut(data.len());
-                dst.push(head);
-                rest = tail;
-            }
-            // Each buffer is freed right after its copy, so the peak stays near one table.
-            dst.into_par_iter()
-                .zip(chunks.into_par_iter())
-                .for_each(|(d, (_, data))| d.copy_from_slice(&data));
         }
         FillStrategy::TwoPass => {
             let chunk_counts: Vec<Vec<u32>> = (0..nchunks)

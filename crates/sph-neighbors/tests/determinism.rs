@@ -108,3 +108,35 @@ fn clustered_cloud_keeps_row_lengths_near_target() {
         .fold((f64::INFINITY, 0.0f64), |(a, b), &r| (a.min(r), b.max(r)));
     assert!(rmax / rmin > 3.0, "radii should vary: {rmin}..{rmax}");
 }
+
+#[test]
+fn buffered_waves_do_not_change_the_table() {
+    // 40 000 particles = 20 chunks: 1 thread fills waves of 2 chunks, 3 threads waves of 6,
+    // 8 threads one wave of 16 plus one of 4. The tables must be bitwise the same, and the
+    // same as the two-pass fill (no waves).
+    let (pos, radii) = uniform::<2>(40_000, 20.0, 5);
+    let domain = Domain::periodic(Vector::<2>::zeros(), Vector::<2>::repeat(1.0));
+    let buffered = CellList::default();
+    let one = with_threads(1, || buffered.build(&pos, &radii, &domain).unwrap());
+    for t in [3, 8] {
+        let other = with_threads(t, || buffered.build(&pos, &radii, &domain).unwrap());
+        assert_eq!(one, other, "{t} threads");
+    }
+    let two_pass = CellList {
+        fill: FillStrategy::TwoPass,
+    }
+    .build(&pos, &radii, &domain)
+    .unwrap();
+    assert_eq!(one, two_pass);
+    // A reused table (longer rows before) gives the same table again.
+    let mut reused = with_threads(2, || {
+        let (p, r) = uniform::<2>(40_000, 40.0, 6);
+        buffered.build(&p, &r, &domain).unwrap()
+    });
+    with_threads(2, || {
+        buffered
+            .build_into(&pos, &radii, &domain, &mut reused)
+            .unwrap()
+    });
+    assert_eq!(one, reused);
+}
