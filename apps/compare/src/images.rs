@@ -3,11 +3,12 @@
 
 use crate::CompareError;
 use crate::diagnostics::Diagnostics;
-use fsisph_runner::StateColumns;
+use fsisph_runner::{DomainBox, StateColumns};
 use sph_core::{Dim, Dimension, Vector};
 use sph_io::{
-    Panel, PlotOptions, RenderOptions, Series, SphField, draw_contour, interpolate, plot_profiles,
-    render_panels_image, render_time_series_with_reference,
+    OwnedField, Panel, PeriodicBox, PlotOptions, RenderOptions, Series, SphField, draw_contour,
+    interpolate, plot_profiles, render_panels_image, render_time_series_with_reference,
+    with_periodic_images,
 };
 use sph_kernels::{Kernel, KernelKind};
 use std::collections::BTreeMap;
@@ -58,7 +59,8 @@ pub struct RunState {
 /// Draw `field` of every run to `path`: in 2-D/3-D (the z = 0 slice) one panel per run,
 /// kernel-interpolated with `kernel`, ONE shared colour scale, and the material boundaries
 /// in [`BOUNDARY_COLOUR`] when there is more than one material; in 1-D one profile plot
-/// with the runs as points and `exact` (if given) as a line.
+/// with the runs as points and `exact` (if given) as a line. With a `domain` that has
+/// periodic axes the panels cover the box and particles contribute across periodic faces.
 pub fn render_comparison(
     path: &Path,
     runs: &[RunState],
@@ -66,6 +68,7 @@ pub fn render_comparison(
     kernel: KernelKind,
     title: &str,
     exact: Option<&[(f64, f64)]>,
+    domain: Option<&DomainBox>,
 ) -> Result<(), CompareError> {
     let dim = runs.first().map_or(0, |r| r.state.dim);
     if let Some(r) = runs.iter().find(|r| r.state.dim != dim) {
@@ -122,8 +125,8 @@ pub fn render_comparison(
             plot_profiles(path, &series, exact, &opts)?;
             Ok(())
         }
-        2 => render_maps::<2>(path, runs, &values, field, kernel, title),
-        3 => render_maps::<3>(path, runs, &values, field, kernel, title),
+        2 => render_maps::<2>(path, runs, &values, field, kernel, title, domain),
+        3 => render_maps::<3>(path, runs, &values, field, kernel, title, domain),
         _ => Err(CompareError::File {
             path: path.to_path_buf(),
             message: "no runs to draw".into(),
@@ -143,11 +146,15 @@ fn render_maps<const D: usize>(
     field: &str,
     kernel: KernelKind,
     title: &str,
+    domain: Option<&DomainBox>,
 ) -> Result<(), CompareError>
 where
     Dim<D>: Dimension<D>,
     KernelKind: Kernel<D>,
 {
+    let wrap = domain
+        .and_then(DomainBox::periodic_box::<D>)
+        .filter(PeriodicBox::any);
     let missing = |label: &str, name: &str| CompareError::File {
         path: path.to_path_buf(),
         message: format!("{label}: final.csv has no column `{name}`"),
@@ -177,26 +184,54 @@ where
             })
         })
         .collect::<Result<_, CompareError>>()?;
-    let mut panels = Vec::with_capacity(runs.len());
-    for ((r, c), v) in runs.iter().zip(&cols).zip(values) {
-        panels.push(Panel {
-            label: &r.label,
-            field: SphField {
+    // Each run's particles plus, in a periodic box, their images across the periodic faces
+    // (the material column travels with them for the boundary contour).
+    let imaged: Vec<(OwnedField<D>, Vec<f64>)> = runs
+        .iter()
+        .zip(&cols)
+        .zip(values)
+        .map(|((r, c), v)| {
+            let base = SphField {
                 pos: &c.pos,
                 mass: col(r, "mass", missing)?,
                 rho: col(r, "rho", missing)?,
                 h: col(r, "h", missing)?,
                 values: v,
-            },
-        });
-    }
-    // The image follows the region's aspect ratio (square pixels in sph-io's layout).
+            };
+            // Without a periodic box this is a plain copy.
+            let bx = wrap.unwrap_or(PeriodicBox {
+                lo: [0.0; D],
+                hi: [0.0; D],
+                periodic: [false; D],
+            });
+            let with =
+                |values: &[f64]| with_periodic_images(&SphField { values, ..base }, &kernel, &bx);
+            let field = with(v);
+            let material = with(&c.material).values;
+            Ok((field, material))
+        })
+        .collect::<Result<_, CompareError>>()?;
+    let panels: Vec<Panel<'_, D>> = runs
+        .iter()
+        .zip(&imaged)
+        .map(|(r, (f, _))| Panel {
+            label: &r.label,
+            field: f.view(),
+        })
+        .collect();
+    // The image follows the region's aspect ratio (square pixels in sph-io's layout): the
+    // periodic box, else the particles' extent.
+    let bounds = wrap.as_ref().and_then(PeriodicBox::bounds);
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    for c in &cols {
-        for p in &c.pos {
-            for a in 0..2 {
-                lo[a] = lo[a].min(p[a]);
-                hi[a] = hi[a].max(p[a]);
+    if let Some(b) = bounds {
+        (lo, hi) = ([b[0], b[2]], [b[1], b[3]]);
+    } else {
+        for c in &cols {
+            for p in &c.pos {
+                for a in 0..2 {
+                    lo[a] = lo[a].min(p[a]);
+                    hi[a] = hi[a].max(p[a]);
+                }
             }
         }
     }
@@ -207,6 +242,7 @@ where
         height,
         title: title.to_string(),
         colorbar_label: field.to_string(),
+        bounds,
         ..Default::default()
     };
     let (mut img, info) = render_panels_image(&panels, &kernel, &opts)?;
@@ -221,9 +257,9 @@ where
         } else {
             &materials[..]
         };
-        for ((p, c), rect) in panels.iter().zip(&cols).zip(&info.panels) {
+        for ((p, (_, mat)), rect) in panels.iter().zip(&imaged).zip(&info.panels) {
             for &m in outlined {
-                let indicator: Vec<f64> = c.material.iter().map(|&k| f64::from(k == m)).collect();
+                let indicator: Vec<f64> = mat.iter().map(|&k| f64::from(k == m)).collect();
                 let f = SphField {
                     values: &indicator,
                     ..p.field

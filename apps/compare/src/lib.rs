@@ -607,6 +607,11 @@ pub fn analyse(
         format!("{t_end:.4}")
     };
     let title = format!("{}: {field} at t = {t_text}", scene.scene.name);
+    let domain =
+        fsisph_runner::scene_domain(scene, &source.file).map_err(|e| CompareError::Run {
+            formulation: "all".into(),
+            source: e,
+        })?;
     render_comparison(
         &dir.join(&field_file),
         &states,
@@ -614,6 +619,7 @@ pub fn analyse(
         scene.kernel.kind,
         &title,
         exact.as_deref(),
+        domain.as_ref(),
     )?;
     let reserved = [field, "report"];
     let diagnostic_images = plot_diagnostics(

@@ -2,6 +2,7 @@
 
 use crate::RunError;
 use crate::formulation::{DynFormulation, build_formulation};
+use crate::output::DomainBox;
 use crate::setup::{ResolvedSetup, resolve_setup};
 use fsisph_hydro::{DensityUpdate, Material, Materials};
 use sph_core::{Dim, Dimension, ParticleInit, Particles, Vector};
@@ -308,6 +309,32 @@ where
         u[*i] += energy * w / (total * m);
     }
     Ok(())
+}
+
+/// The box a scene's simulation runs in (its `[setup]`'s box, else `[domain]`), for drawing
+/// maps; `None` for an open domain.
+pub fn scene_domain(scene: &Scene, file: &str) -> Result<Option<DomainBox>, RunError> {
+    if scene.setup.is_some() {
+        let materials = build_materials(scene, file)?;
+        if let Some(s) = resolve_setup(scene, &materials, file)? {
+            let d = scene.scene.dim;
+            let mut periodic = vec![false; d];
+            for (a, p) in periodic.iter_mut().enumerate() {
+                *p = s.setup.periodic.get(a).copied().unwrap_or(false);
+            }
+            let pick = |v: &Vector<2>| (0..d).map(|a| if a < 2 { v[a] } else { 0.0 }).collect();
+            return Ok(Some(DomainBox {
+                lo: pick(&s.setup.lo),
+                hi: pick(&s.setup.hi),
+                periodic,
+            }));
+        }
+    }
+    Ok(match scene.scene.dim {
+        1 => DomainBox::of(&build_domain::<1>(scene)),
+        2 => DomainBox::of(&build_domain::<2>(scene)),
+        _ => DomainBox::of(&build_domain::<3>(scene)),
+    })
 }
 
 /// The scene's domain: a box with periodic axes, or open.

@@ -79,12 +79,15 @@ mod setup;
 
 pub use build::{
     Sim, build_domain, build_materials, build_particles, build_simulation, integrator_config,
+    scene_domain,
 };
 pub use diagnostics::{ProblemDiagnostics, write_diagnostics_csv};
 pub use error::RunError;
 pub use exact::{Computed, Exact, ExactState, curve, l1_errors};
 pub use formulation::{DynFormulation, build_formulation, viscosity};
-pub use output::{StateColumns, read_state_csv, render_state, write_state_csv, write_vtu_snapshot};
+pub use output::{
+    DomainBox, StateColumns, read_state_csv, render_state, write_state_csv, write_vtu_snapshot,
+};
 pub use run::{
     AnyCheckpoint, Bookkeeping, Progress, ProgressFn, RunCheckpoint, RunOptions, RunOutcome,
     RunReport, default_out_dir, render_file, resume, run,

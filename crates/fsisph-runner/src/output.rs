@@ -5,8 +5,8 @@ use crate::RunError;
 use sph_core::{Dim, Dimension, Particles, Vector};
 use sph_io::scene::RENDER_FIELDS;
 use sph_io::{
-    Field, FinalState, PlotOptions, ProfilePlot, RenderOptions, Series, SphField, VtuSeries,
-    plot_profile, render_field, write_final_csv,
+    Field, FinalState, PeriodicBox, PlotOptions, ProfilePlot, RenderOptions, Series, SphField,
+    VtuSeries, plot_profile, render_field, with_periodic_images, write_final_csv,
 };
 use sph_kernels::{Kernel, KernelKind};
 use std::collections::BTreeMap;
@@ -148,8 +148,44 @@ pub fn read_state_csv(path: &Path) -> Result<StateColumns, RunError> {
     Ok(StateColumns { dim, pos, fields })
 }
 
+/// The simulation box of a run, any dimension: where maps are drawn and which axes wrap.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DomainBox {
+    /// Lower corner.
+    pub lo: Vec<f64>,
+    /// Upper corner.
+    pub hi: Vec<f64>,
+    /// Periodic axes.
+    pub periodic: Vec<bool>,
+}
+
+impl DomainBox {
+    /// From a simulation domain; `None` for an open (unbounded) domain.
+    pub fn of<const D: usize>(d: &sph_neighbors::Domain<D>) -> Option<Self> {
+        let bounded = (0..D).all(|a| d.lo[a].is_finite() && d.hi[a].is_finite());
+        bounded.then(|| Self {
+            lo: d.lo.iter().copied().collect(),
+            hi: d.hi.iter().copied().collect(),
+            periodic: d.periodic.to_vec(),
+        })
+    }
+
+    /// As a [`PeriodicBox`] of dimension `D` (`None` if the dimensions differ).
+    pub fn periodic_box<const D: usize>(&self) -> Option<PeriodicBox<D>> {
+        (self.lo.len() == D && self.hi.len() == D && self.periodic.len() == D).then(|| {
+            PeriodicBox {
+                lo: std::array::from_fn(|a| self.lo[a]),
+                hi: std::array::from_fn(|a| self.hi[a]),
+                periodic: std::array::from_fn(|a| self.periodic[a]),
+            }
+        })
+    }
+}
+
 /// Draw `field` of a state to a PNG: a kernel-interpolated map in 2-D/3-D (a z = 0 slice in
-/// 3-D), a profile plot (optionally with the exact curve) in 1-D.
+/// 3-D), a profile plot (optionally with the exact curve) in 1-D. With a `domain` that has
+/// periodic axes the map covers the box and the particles near a periodic face contribute
+/// across it (their periodic images), as in the simulation.
 pub fn render_state(
     state: &StateColumns,
     field: &str,
@@ -157,6 +193,7 @@ pub fn render_state(
     path: &Path,
     title: &str,
     exact: Option<&[(f64, f64)]>,
+    domain: Option<&DomainBox>,
 ) -> Result<(), RunError> {
     let values = state.values(field).map_err(|message| RunError::BadFile {
         path: path.to_path_buf(),
@@ -181,8 +218,8 @@ pub fn render_state(
             };
             plot_profile(path, &plot, &opts)?;
         }
-        2 => render_map::<2>(state, &values, kernel, path, title, field)?,
-        _ => render_map::<3>(state, &values, kernel, path, title, field)?,
+        2 => render_map::<2>(state, &values, kernel, path, title, field, domain)?,
+        _ => render_map::<3>(state, &values, kernel, path, title, field, domain)?,
     }
     Ok(())
 }
@@ -194,6 +231,7 @@ fn render_map<const D: usize>(
     path: &Path,
     title: &str,
     field: &str,
+    domain: Option<&DomainBox>,
 ) -> Result<(), RunError>
 where
     Dim<D>: Dimension<D>,
@@ -217,12 +255,24 @@ where
         h: get("h")?,
         values,
     };
+    let wrap = domain
+        .and_then(DomainBox::periodic_box::<D>)
+        .filter(PeriodicBox::any);
     let opts = RenderOptions {
         title: title.to_string(),
         colorbar_label: field.to_string(),
+        bounds: wrap.as_ref().and_then(PeriodicBox::bounds),
         ..Default::default()
     };
-    render_field(path, &f, &kernel, &opts)?;
+    match &wrap {
+        Some(bx) => render_field(
+            path,
+            &with_periodic_images(&f, &kernel, bx).view(),
+            &kernel,
+            &opts,
+        )?,
+        None => render_field(path, &f, &kernel, &opts)?,
+    };
     Ok(())
 }
 

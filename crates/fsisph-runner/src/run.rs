@@ -5,7 +5,7 @@ use crate::RunError;
 use crate::build::{Sim, build_simulation};
 use crate::diagnostics::{ProblemDiagnostics, write_diagnostics_csv};
 use crate::exact::{Computed, Exact, curve, l1_errors};
-use crate::output::{StateColumns, render_state, write_state_csv, write_vtu_snapshot};
+use crate::output::{DomainBox, StateColumns, render_state, write_state_csv, write_vtu_snapshot};
 use crate::setup::resolve_setup;
 use serde::{Deserialize, Serialize};
 use sph_core::{Dim, Dimension, Particles};
@@ -609,6 +609,7 @@ where
             &path,
             &title,
             exact_curve.as_deref(),
+            DomainBox::of(s.sim.domain()).as_ref(),
         )?;
         Some(path)
     } else {
@@ -628,11 +629,14 @@ pub fn render_file(input: &Path, field: &str, out: &Path) -> Result<(), RunError
     let is_csv = input
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
-    let (state, kernel, title) = if is_csv {
+    // A CSV state does not know its box (drawn over the particles' extent, no wrap); a
+    // checkpoint carries its scene, hence its box.
+    let (state, kernel, title, domain) = if is_csv {
         (
             crate::output::read_state_csv(input)?,
             KernelKind::default(),
             input.display().to_string(),
+            None,
         )
     } else {
         let ck = AnyCheckpoint::read(input)?;
@@ -647,6 +651,7 @@ pub fn render_file(input: &Path, field: &str, out: &Path) -> Result<(), RunError
             state,
             scene.kernel.kind,
             format!("{} (checkpoint)", scene.scene.name),
+            crate::build::scene_domain(&scene, &file)?,
         )
     };
     render_state(
@@ -656,6 +661,7 @@ pub fn render_file(input: &Path, field: &str, out: &Path) -> Result<(), RunError
         out,
         &format!("{title}: {field}"),
         None,
+        domain.as_ref(),
     )
 }
 

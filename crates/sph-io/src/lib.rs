@@ -91,9 +91,9 @@ pub use plot::{
     render_time_series_with_reference, series_colour,
 };
 pub use render::{
-    ColorMap, FieldGrid, GridSpec, MAX_PIXELS, Panel, PixelRect, RenderInfo, RenderOptions, Scale,
-    SphField, contour_pixels, draw_contour, interpolate, render_field, render_panels,
-    render_panels_image,
+    ColorMap, FieldGrid, GridSpec, MAX_PIXELS, OwnedField, Panel, PeriodicBox, PixelRect,
+    RenderInfo, RenderOptions, Scale, SphField, contour_pixels, draw_contour, interpolate,
+    render_field, render_panels, render_panels_image, with_periodic_images,
 };
 pub use summary::{RunSummary, read_summary, write_summary};
 pub use vtk::{Field, PvdCollection, PvdEntry, VTK_VERTEX, VtuSeries, write_vtu};

@@ -211,6 +211,141 @@ impl<const D: usize> SphField<'_, D> {
     }
 }
 
+/// A box with periodic axes, for [`with_periodic_images`]: `lo[a] < hi[a]` on the periodic
+/// axes (the others are ignored).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PeriodicBox<const D: usize> {
+    /// Lower corner.
+    pub lo: [f64; D],
+    /// Upper corner.
+    pub hi: [f64; D],
+    /// Which axes wrap.
+    pub periodic: [bool; D],
+}
+
+impl<const D: usize> PeriodicBox<D> {
+    /// True if some axis wraps.
+    pub fn any(&self) -> bool {
+        self.periodic.iter().any(|&p| p)
+    }
+
+    /// The image bounds `[x_min, x_max, y_min, y_max]` of the box (for
+    /// [`RenderOptions::bounds`]), when both x and y are bounded by it.
+    pub fn bounds(&self) -> Option<[f64; 4]> {
+        (D >= 2 && self.lo[0] < self.hi[0] && self.lo[1] < self.hi[1])
+            .then(|| [self.lo[0], self.hi[0], self.lo[1], self.hi[1]])
+    }
+}
+
+/// Particle data that owns its arrays (see [`with_periodic_images`]).
+#[derive(Debug, Clone, Default)]
+pub struct OwnedField<const D: usize> {
+    /// Positions.
+    pub pos: Vec<Vector<D>>,
+    /// Masses.
+    pub mass: Vec<f64>,
+    /// Densities.
+    pub rho: Vec<f64>,
+    /// Smoothing lengths.
+    pub h: Vec<f64>,
+    /// The field.
+    pub values: Vec<f64>,
+}
+
+impl<const D: usize> OwnedField<D> {
+    /// Borrow as a [`SphField`].
+    pub fn view(&self) -> SphField<'_, D> {
+        SphField {
+            pos: &self.pos,
+            mass: &self.mass,
+            rho: &self.rho,
+            h: &self.h,
+            values: &self.values,
+        }
+    }
+}
+
+/// `field` plus the periodic images of the particles whose support crosses a periodic face
+/// of `bx` (shifted by ±L along each periodic axis and their combinations, i.e. corners
+/// too), so that an interpolation near a periodic face sees the particles across it as the
+/// simulation does. The originals come first in their order, then the images in particle
+/// order (a deterministic layout).
+///
+/// ```
+/// use sph_core::Vector;
+/// use sph_io::{PeriodicBox, SphField, with_periodic_images};
+/// use sph_kernels::WendlandC4;
+/// let pos = [Vector::<2>::new(0.01, 0.5), Vector::<2>::new(0.5, 0.5)];
+/// let one = [1.0, 1.0];
+/// let h = [0.05, 0.05];
+/// let f = SphField { pos: &pos, mass: &one, rho: &one, h: &h, values: &one };
+/// let bx = PeriodicBox { lo: [0.0, 0.0], hi: [1.0, 1.0], periodic: [true, false] };
+/// let g = with_periodic_images(&f, &WendlandC4, &bx);
+/// // The particle at x = 0.01 reappears at x = 1.01; the central one has no image.
+/// assert_eq!(g.pos.len(), 3);
+/// assert!((g.pos[2][0] - 1.01).abs() < 1e-12);
+/// ```
+pub fn with_periodic_images<const D: usize, K: Kernel<D>>(
+    field: &SphField<'_, D>,
+    kernel: &K,
+    bx: &PeriodicBox<D>,
+) -> OwnedField<D>
+where
+    Dim<D>: Dimension<D>,
+{
+    let mut out = OwnedField {
+        pos: field.pos.to_vec(),
+        mass: field.mass.to_vec(),
+        rho: field.rho.to_vec(),
+        h: field.h.to_vec(),
+        values: field.values.to_vec(),
+    };
+    let axes: Vec<usize> = (0..D)
+        .filter(|&a| bx.periodic[a] && bx.lo[a] < bx.hi[a])
+        .collect();
+    if axes.is_empty() {
+        return out;
+    }
+    let n = field.pos.len().min(field.h.len());
+    for j in 0..n {
+        let r = kernel.support_radius(field.h[j]);
+        let p = field.pos[j];
+        // Per periodic axis the shifts that bring the support back over the box: −L when it
+        // pokes past hi, +L when past lo (both when the support is wider than the box).
+        let options: Vec<Vec<f64>> = axes
+            .iter()
+            .map(|&a| {
+                let l = bx.hi[a] - bx.lo[a];
+                let mut v = vec![0.0];
+                if p[a] + r > bx.hi[a] {
+                    v.push(-l);
+                }
+                if p[a] - r < bx.lo[a] {
+                    v.push(l);
+                }
+                v
+            })
+            .collect();
+        // Every combination except "no shift", in a fixed order.
+        let total: usize = options.iter().map(Vec::len).product();
+        for combo in 1..total {
+            let mut q = p;
+            let mut rest = combo;
+            for (k, &a) in axes.iter().enumerate() {
+                let m = options[k].len();
+                q[a] += options[k][rest % m];
+                rest /= m;
+            }
+            out.pos.push(q);
+            out.mass.push(field.mass[j]);
+            out.rho.push(field.rho[j]);
+            out.h.push(field.h[j]);
+            out.values.push(field.values[j]);
+        }
+    }
+    out
+}
+
 /// A pixel grid over `[x_min, x_max] × [y_min, y_max]` (in 3-D, on the plane `z = z`).
 /// Pixel `(ix, iy)` has its centre at `x_min + (ix + ½)Δx`, `y_max − (iy + ½)Δy`: row 0 is
 /// the top, as in images.
@@ -1143,6 +1278,51 @@ mod tests {
             }
         }
         err
+    }
+
+    /// In a periodic box the plain (non-Shepard) kernel sum of A = 1 is ~1 everywhere once
+    /// the periodic images are added, including the pixels at the faces, where without them
+    /// it falls to about a half (one side of the kernel is missing). The tolerance 2e-2 is
+    /// the lattice's zeroth-moment error of Wendland C4 at h = 4Δx (well under 1 %, measured
+    /// in the interior by the same grid) with margin; the missing half-support is 50 %.
+    #[test]
+    fn periodic_images_fill_the_kernel_sum_at_the_faces() {
+        let l = lattice2(32, 4.0, 0.0, 1.0);
+        let one = vec![1.0; l.pos.len()];
+        let bx = PeriodicBox {
+            lo: [0.0, 0.0],
+            hi: [1.0, 1.0],
+            periodic: [true, true],
+        };
+        let imaged = with_periodic_images(&l.field(&one), &WendlandC4, &bx);
+        // Every particle within one support (h = 4Δx, extent 1) of a face has an image.
+        assert!(imaged.pos.len() > l.pos.len() + 4 * 32 * 3);
+        let g = interpolate(&imaged.view(), &WendlandC4, &unit_grid(64), false).unwrap();
+        let worst = g
+            .values()
+            .iter()
+            .map(|v| (v.unwrap() - 1.0).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 2e-2, "periodic kernel sum off by {worst}");
+        let bare = interpolate(&l.field(&one), &WendlandC4, &unit_grid(64), false).unwrap();
+        let corner = bare.get(0, 0).unwrap();
+        assert!(corner < 0.4, "without images the corner sum is {corner}");
+        // Only the periodic axes wrap: x periodic, y open leaves the y faces bare.
+        let x_only = PeriodicBox {
+            periodic: [true, false],
+            ..bx
+        };
+        let gx = interpolate(
+            &with_periodic_images(&l.field(&one), &WendlandC4, &x_only).view(),
+            &WendlandC4,
+            &unit_grid(64),
+            false,
+        )
+        .unwrap();
+        let left_mid = gx.get(0, 32).unwrap();
+        let top_mid = gx.get(32, 0).unwrap();
+        assert!((left_mid - 1.0).abs() < 2e-2, "x face {left_mid}");
+        assert!(top_mid < 0.7, "open y face {top_mid}");
     }
 
     /// A = x on a lattice, Wendland C4 with h = 4Δx (the paper's nPerh). With Shepard
