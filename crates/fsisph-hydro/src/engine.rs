@@ -119,6 +119,27 @@ impl<'a, const D: usize, K: Kernel<D>> PairGeometry<'a, D, K> {
         }
     }
 
+    /// Visit the neighbours j of i within the pair support with (j, r_ij, |r_ij|²), in row
+    /// order, without the kernel evaluations of [`Self::for_each_pair`]: the same support test
+    /// (`0 < |r_ij| < extent · max(h_i, h_j)`), so both visit exactly the same pairs in the same
+    /// order (what the pair caches of the compatible-energy passes rely on).
+    #[inline(always)]
+    pub fn for_each_near(&self, i: usize, mut f: impl FnMut(usize, &Vector<D>, f64)) {
+        let xi = self.pos[i];
+        let hi = self.h[i];
+        let extent = self.kernel.extent();
+        for &j in self.neighbors.row(i) {
+            let j = j as usize;
+            let r_ij = self.domain.displacement(&xi, &self.pos[j]);
+            let r2 = r_ij.norm_squared();
+            let reach = extent * hi.max(self.h[j]);
+            if r2 >= reach * reach || r2 == 0.0 {
+                continue;
+            }
+            f(j, &r_ij, r2);
+        }
+    }
+
     /// W(0, h_i): the self contribution of a summation.
     #[inline]
     pub fn self_weight(&self, i: usize) -> f64 {
@@ -130,4 +151,149 @@ impl<'a, const D: usize, K: Kernel<D>> PairGeometry<'a, D, K> {
 /// the result is identical for any number of threads.
 pub fn par_fill<T: Send, F: Fn(usize) -> T + Sync + Send>(out: &mut [T], f: F) {
     out.par_iter_mut().enumerate().for_each(|(i, o)| *o = f(i));
+}
+
+/// Real particles per block of a [`PairCache`] (a fixed split, so nothing depends on the
+/// thread count).
+pub(crate) const CACHE_BLOCK: usize = 128;
+
+/// Per-pair values an evaluation keeps for the compatible-energy pass that follows it (the
+/// opt-in pair caches of PSPH and FSISPH): per block of [`CACHE_BLOCK`] real particles, the
+/// pairs within support in row order, `stride` numbers each. Valid for the state the
+/// evaluation saw (the formulation contract: the compatible pass runs at the evaluation's
+/// positions); dropped on restore; a block whose pair count no longer matches is recomputed,
+/// with the very functions that filled it, so the result has the same bits either way.
+#[derive(Debug, Default)]
+pub(crate) struct PairCache {
+    /// (all particles, real particles) at the evaluation; `None` when empty.
+    shape: Option<(usize, usize)>,
+    blocks: Vec<Vec<f64>>,
+    /// Blocks of compatible passes that had to recompute (no valid cache), since creation.
+    recomputed: std::sync::atomic::AtomicUsize,
+}
+
+impl Clone for PairCache {
+    fn clone(&self) -> Self {
+        Self {
+            shape: self.shape,
+            blocks: self.blocks.clone(),
+            recomputed: std::sync::atomic::AtomicUsize::new(self.recomputed_blocks()),
+        }
+    }
+}
+
+impl PairCache {
+    /// Blocks of compatible passes so far that recomputed their pairs instead of reading the
+    /// cache (a diagnostic: with RK2 and the cache on it stays 0).
+    pub fn recomputed_blocks(&self) -> usize {
+        self.recomputed.load(std::sync::atomic::Ordering::Relaxed)
+    }
+
+    /// Forget the cached values (after a restore or a change of particles).
+    pub fn clear(&mut self) {
+        self.shape = None;
+    }
+
+    /// Heap bytes held (capacities).
+    pub fn bytes(&self) -> usize {
+        self.blocks.iter().map(|b| b.capacity() * 8).sum::<usize>()
+            + self.blocks.capacity() * std::mem::size_of::<Vec<f64>>()
+    }
+
+    /// `body(i, cache)` for every real particle `0..n_real` in order, collected; with
+    /// `enabled` each call gets its block's buffer to append its pairs' values to (and the
+    /// cache is then valid for `(n, n_real)`), else `None` and the cache is freed.
+    pub fn evaluate<T: Send>(
+        &mut self,
+        enabled: bool,
+        n: usize,
+        n_real: usize,
+        body: impl Fn(usize, Option<&mut Vec<f64>>) -> T + Sync,
+    ) -> Vec<T> {
+        if !enabled {
+            self.blocks = Vec::new();
+            self.shape = None;
+            return (0..n_real).into_par_iter().map(|i| body(i, None)).collect();
+        }
+        self.blocks
+            .resize_with(n_real.div_ceil(CACHE_BLOCK), Vec::new);
+        let out = self
+            .blocks
+            .par_iter_mut()
+            .enumerate()
+            .flat_map_iter(|(b, pairs)| {
+                pairs.clear();
+                let range = b * CACHE_BLOCK..((b + 1) * CACHE_BLOCK).min(n_real);
+                let body = &body;
+                range
+                    .map(move |i| body(i, Some(&mut *pairs)))
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        self.shape = Some((n, n_real));
+        out
+    }
+
+    /// The compatible pass: `out[i] = Σ_j term(i, j, values_ij)` over the pairs of each real
+    /// particle i within support, in row order, with the cached values where valid and
+    /// otherwise `pieces(i, p, buf)` (which appends the same `stride` values the evaluation
+    /// cached) recomputed pair by pair.
+    pub fn compatible<const D: usize, K: Kernel<D>>(
+        &self,
+        geo: &PairGeometry<'_, D, K>,
+        n: usize,
+        n_real: usize,
+        stride: usize,
+        out: &mut [f64],
+        pieces: impl Fn(usize, &Pair<D>, &mut Vec<f64>) + Sync,
+        term: impl Fn(usize, usize, &[f64]) -> f64 + Sync,
+    ) {
+        let valid =
+            self.shape == Some((n, n_real)) && self.blocks.len() == n_real.div_ceil(CACHE_BLOCK);
+        let slow = |i0: usize, chunk: &mut [f64]| {
+            self.recomputed
+                .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            let mut buf = Vec::with_capacity(stride);
+            for (k, o) in chunk.iter_mut().enumerate() {
+                let i = i0 + k;
+                let mut du = 0.0;
+                geo.for_each_pair(i, |p| {
+                    buf.clear();
+                    pieces(i, p, &mut buf);
+                    du += term(i, p.j, &buf);
+                });
+                *o = du;
+            }
+        };
+        out[..n_real]
+            .par_chunks_mut(CACHE_BLOCK)
+            .enumerate()
+            .for_each(|(b, chunk)| {
+                let i0 = b * CACHE_BLOCK;
+                if !valid {
+                    slow(i0, chunk);
+                    return;
+                }
+                let pairs = &self.blocks[b];
+                let mut at = 0;
+                let mut ok = true;
+                for (k, o) in chunk.iter_mut().enumerate() {
+                    let i = i0 + k;
+                    let mut du = 0.0;
+                    geo.for_each_near(i, |j, _, _| {
+                        match pairs.get(at..at + stride) {
+                            Some(e) => du += term(i, j, e),
+                            None => ok = false,
+                        }
+                        at += stride;
+                    });
+                    *o = du;
+                }
+                if !ok || at != pairs.len() {
+                    // The pairs within support changed since the evaluation (a broken
+                    // contract): recompute rather than use mismatched values.
+                    slow(i0, chunk);
+                }
+            });
+    }
 }

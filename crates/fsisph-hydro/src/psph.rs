@@ -11,7 +11,7 @@
 //! Continuity, the velocity gradient, the ideal-h update and the time-step vote are shared
 //! with classic SPH ([`crate::fsisph::kinematics`]).
 
-use crate::engine::{Pair, PairGeometry, pow_d};
+use crate::engine::{Pair, PairCache, PairGeometry, pow_d};
 use crate::error::HydroError;
 use crate::formulation::{Derivatives, DtVote, Formulation, HydroSystem, Thermo, owen_weight};
 use crate::fsisph::kinematics::{
@@ -37,6 +37,11 @@ pub struct PsphConfig {
     /// code's 0.0607.
     #[serde(default)]
     pub density_sum: DensitySum,
+    /// Keep each pair's Δ_ij (D numbers) from the evaluation for the compatible-energy pass
+    /// instead of recomputing the pair there: bitwise the same result, less work per step,
+    /// D·8 bytes per pair within support. Off by default (memory).
+    #[serde(default)]
+    pub pair_cache: bool,
 }
 
 /// PSPH over kernel `K` and viscosity `Q`.
@@ -55,6 +60,8 @@ pub struct Psph<const D: usize, K, Q> {
     grad_v_lag: Vec<Tensor<D>>,
     grad_v_next: Vec<Tensor<D>>,
     balsara: Vec<f64>,
+    /// The evaluation's Δ_ij per pair ([`PsphConfig::pair_cache`]).
+    cache: PairCache,
 }
 
 struct Terms<const D: usize> {
@@ -83,7 +90,14 @@ where
             grad_v_lag: Vec::new(),
             grad_v_next: Vec::new(),
             balsara: Vec::new(),
+            cache: PairCache::default(),
         }
+    }
+
+    /// Heap bytes of the pair cache and the number of compatible-pass blocks so far that
+    /// recomputed their pairs instead of reading it.
+    pub fn pair_cache_stats(&self) -> (usize, usize) {
+        (self.cache.bytes(), self.cache.recomputed_blocks())
     }
 
     /// The options.
@@ -314,31 +328,35 @@ where
         self.promote_velocity_gradient(sys, thermo);
         let geo = PairGeometry::of(sys, &self.kernel);
         let mass = sys.particles.mass();
+        let mut cache = std::mem::take(&mut self.cache);
         let this = &*self;
-        let accs: Vec<(Vector<D>, f64, KinAcc<D>)> = (0..n_real)
-            .into_par_iter()
-            .map(|i| {
-                let mut dv = Vector::<D>::zeros();
-                let mut du = 0.0;
-                let mut kin = KinAcc::<D>::default();
-                geo.for_each_pair(i, |p| {
-                    let t = this.terms(sys, thermo, i, p);
-                    dv -= t.delta * mass[p.j];
-                    du += mass[p.j] * t.coef_i * t.v_ij.dot(&p.grad_i);
-                    // PSPH's volume element is (γ−1) m u / P̄ (the pressure-energy form), not
-                    // m/ρ with the smeared summation density: use it for the ideal-h
-                    // weighting of other-material neighbours.
-                    let vr = this.volume(sys, p.j) / this.volume(sys, i);
-                    let ratio = if vr.is_finite() && vr > 0.0 {
-                        Some(vr)
-                    } else {
-                        None
-                    };
-                    kin.add_weighted(sys, i, p, mass[p.j], &t.v_ij, t.q_i, t.v_ij.norm(), ratio);
-                });
-                (dv, du, kin)
-            })
-            .collect();
+        let body = |i: usize, mut cache: Option<&mut Vec<f64>>| {
+            let mut dv = Vector::<D>::zeros();
+            let mut du = 0.0;
+            let mut kin = KinAcc::<D>::default();
+            geo.for_each_pair(i, |p| {
+                let t = this.terms(sys, thermo, i, p);
+                if let Some(c) = cache.as_deref_mut() {
+                    c.extend_from_slice(t.delta.as_slice());
+                }
+                dv -= t.delta * mass[p.j];
+                du += mass[p.j] * t.coef_i * t.v_ij.dot(&p.grad_i);
+                // PSPH's volume element is (γ−1) m u / P̄ (the pressure-energy form), not
+                // m/ρ with the smeared summation density: use it for the ideal-h
+                // weighting of other-material neighbours.
+                let vr = this.volume(sys, p.j) / this.volume(sys, i);
+                let ratio = if vr.is_finite() && vr > 0.0 {
+                    Some(vr)
+                } else {
+                    None
+                };
+                kin.add_weighted(sys, i, p, mass[p.j], &t.v_ij, t.q_i, t.v_ij.norm(), ratio);
+            });
+            (dv, du, kin)
+        };
+        let accs: Vec<(Vector<D>, f64, KinAcc<D>)> =
+            cache.evaluate(this.config.pair_cache, sys.particles.len(), n_real, body);
+        self.cache = cache;
         for (i, (dv, du, _)) in accs.iter().enumerate() {
             out.dvdt[i] = *dv;
             out.dudt[i] = *du;
@@ -360,20 +378,21 @@ where
     ) {
         let geo = PairGeometry::of(sys, &self.kernel);
         let mass = sys.particles.mass();
-        out[..sys.n_real]
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(i, o)| {
-                let mut du = 0.0;
-                geo.for_each_pair(i, |p| {
-                    let t = self.terms(sys, thermo, i, p);
-                    // Same split as classic SPH: the pair's work (v_j^½ − v_i^½)·A_ij with
-                    // A_ij = −m_j Δ_ij, shared by Owen weights (spec §3.1).
-                    let du_ij = (v_half[p.j] - v_half[i]).dot(&(t.delta * (-mass[p.j])));
-                    du += owen_weight(dudt0[i], dudt0[p.j], du_ij) * du_ij;
-                });
-                *o = du;
-            });
+        // Same split as classic SPH: the pair's work (v_j^½ − v_i^½)·A_ij with
+        // A_ij = −m_j Δ_ij, shared by Owen weights (spec §3.1). Cached per pair: Δ_ij.
+        self.cache.compatible(
+            &geo,
+            sys.particles.len(),
+            sys.n_real,
+            D,
+            out,
+            |i, p, buf| buf.extend_from_slice(self.terms(sys, thermo, i, p).delta.as_slice()),
+            |i, j, e| {
+                let delta = Vector::<D>::from_column_slice(e);
+                let du_ij = (v_half[j] - v_half[i]).dot(&(delta * (-mass[j])));
+                owen_weight(dudt0[i], dudt0[j], du_ij) * du_ij
+            },
+        );
     }
 
     fn save_state(&self) -> Vec<f64> {
@@ -386,6 +405,7 @@ where
     }
 
     fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError> {
+        self.cache.clear();
         self.balsara.clear();
         if data.is_empty() {
             self.grad_v_lag.clear();

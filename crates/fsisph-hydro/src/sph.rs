@@ -197,27 +197,15 @@ fn kernel_side<const D: usize, K: Kernel<D>>(
     (w * norm, dw, dw * (norm * inv_h) * inv_r)
 }
 
-/// Visit the neighbours j of i within the pair support (0 < |r_ij| < extent · max(h_i, h_j),
-/// the same test as [`PairGeometry::for_each_pair`]) with (j, r_ij, |r_ij|²), in row order.
+/// Visit the neighbours j of i within the pair support with (j, r_ij, |r_ij|²), in row order
+/// ([`PairGeometry::for_each_near`]).
 #[inline(always)]
 fn for_each_near<const D: usize, K: Kernel<D>>(
     geo: &PairGeometry<'_, D, K>,
     i: usize,
-    mut f: impl FnMut(usize, &Vector<D>, f64),
+    f: impl FnMut(usize, &Vector<D>, f64),
 ) {
-    let xi = geo.pos[i];
-    let hi = geo.h[i];
-    let extent = geo.kernel.extent();
-    for &j in geo.neighbors.row(i) {
-        let j = j as usize;
-        let r_ij = geo.domain.displacement(&xi, &geo.pos[j]);
-        let r2 = r_ij.norm_squared();
-        let reach = extent * hi.max(geo.h[j]);
-        if r2 >= reach * reach || r2 == 0.0 {
-            continue;
-        }
-        f(j, &r_ij, r2);
-    }
+    geo.for_each_near(i, f);
 }
 
 /// Mutable views of one block of the evaluation's outputs.

@@ -61,7 +61,7 @@ where
                 xsph: scene.sph.xsph,
                 density_sum,
                 smoothing,
-                ..SphConfig::default()
+                pair_cache: scene.sph.pair_cache,
             };
             let sph = ClassicSph::<D, KernelKind, AnyViscosity>::new(
                 scene.kernel.kind,
@@ -77,6 +77,7 @@ where
                 PsphConfig {
                     smoothing,
                     density_sum,
+                    pair_cache: scene.sph.pair_cache,
                 },
             );
             Ok(Box::new(psph))

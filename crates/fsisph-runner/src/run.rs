@@ -573,6 +573,20 @@ where
     extra.insert("momentum_error_absolute".into(), dp);
     extra.insert("energy_initial".into(), s.book.e0);
     extra.insert("energy_final".into(), e1);
+    // Where the time went (wall seconds of each phase, summed over the steps of this process;
+    // a resumed run counts only its last segment): the profile a user needs to see which
+    // loop dominates a scene.
+    let t = s.sim.phase_times();
+    for (name, secs) in [
+        ("neighbors", t.neighbors),
+        ("summation", t.summation),
+        ("aux", t.aux),
+        ("evaluate", t.evaluate),
+        ("compatible", t.compatible),
+        ("update", t.update),
+    ] {
+        extra.insert(format!("phase_{name}_seconds"), secs);
+    }
     let summary = RunSummary {
         steps,
         end_time: s.sim.time(),

@@ -522,6 +522,11 @@ pub struct SphSpec {
     /// reference code's; FSISPH always sums with its own h).
     #[serde(default)]
     pub density_sum: DensitySumSpec,
+    /// Keep per-pair values of the evaluation for the compatible-energy pass of classic SPH
+    /// and PSPH (bitwise the same run, less work, 8·(1 or D) bytes per pair; default false).
+    /// FSISPH's is `fsisph.options.pair_cache`.
+    #[serde(default)]
+    pub pair_cache: bool,
 }
 
 /// `[sph] density_sum`: which smoothing length weighs a neighbour in the density sum.
@@ -541,6 +546,7 @@ impl Default for SphSpec {
             grad_h: true,
             xsph: 0.0,
             density_sum: DensitySumSpec::Scatter,
+            pair_cache: false,
         }
     }
 }

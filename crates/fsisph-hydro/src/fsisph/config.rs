@@ -121,6 +121,14 @@ pub struct FsisphConfig {
     pub viscosity_reduction: ViscosityReduction,
     /// Smoothing-length update.
     pub smoothing: SmoothingConfig,
+    /// Keep each pair's pieces of the compatible-energy update (A_ij and the partition's
+    /// affine coefficients, D + 2 numbers) from the evaluation instead of recomputing the
+    /// pair (viscosity, interface state, diffusion) in the compatible pass: bitwise the same
+    /// result, about a third less work per RK2 step, but (D + 2)·8 bytes per pair within
+    /// support (~1.6 KB per particle in 2-D at 50 neighbours). Off by default (memory);
+    /// worth it for long runs that fit.
+    #[serde(default)]
+    pub pair_cache: bool,
 }
 
 impl FsisphConfig {
@@ -145,6 +153,7 @@ impl FsisphConfig {
             diffusion_approach_limit: false,
             viscosity_reduction: ViscosityReduction::Normals,
             smoothing: SmoothingConfig::default(),
+            pair_cache: false,
         }
     }
 
@@ -167,6 +176,7 @@ impl FsisphConfig {
             diffusion_approach_limit: true,
             viscosity_reduction: ViscosityReduction::Ramped,
             smoothing: SmoothingConfig::default(),
+            pair_cache: false,
         }
     }
 

@@ -24,7 +24,7 @@ pub use config::{
     PairCondition, ViscosityReduction,
 };
 
-use crate::engine::{Pair, PairGeometry};
+use crate::engine::{Pair, PairCache, PairGeometry};
 use crate::error::HydroError;
 use crate::formulation::{Derivatives, DtVote, Formulation, HydroSystem, Thermo};
 use crate::material::evaluate_eos;
@@ -80,6 +80,8 @@ pub struct Fsisph<const D: usize, K, Q> {
     strength: bool,
     dt_hint: AtomicU64,
     interface_pairs: AtomicUsize,
+    /// The evaluation's per-pair compatible-energy pieces ([`FsisphConfig::pair_cache`]).
+    cache: PairCache,
 }
 
 /// The acceleration pieces of one pair.
@@ -158,6 +160,7 @@ where
             strength: false,
             dt_hint: AtomicU64::new(0f64.to_bits()),
             interface_pairs: AtomicUsize::new(0),
+            cache: PairCache::default(),
         })
     }
 
@@ -191,6 +194,12 @@ where
     /// default the last time-step vote of this formulation).
     pub fn set_step_hint(&self, dt: f64) {
         self.dt_hint.store(dt.to_bits(), Ordering::Relaxed);
+    }
+
+    /// Heap bytes of the pair cache ([`FsisphConfig::pair_cache`]) and the number of
+    /// compatible-pass blocks so far that recomputed their pairs instead of reading it.
+    pub fn pair_cache_stats(&self) -> (usize, usize) {
+        (self.cache.bytes(), self.cache.recomputed_blocks())
     }
 
     fn need_grad_p(&self) -> bool {
@@ -507,6 +516,49 @@ where
         (vsi, vsj)
     }
 
+    /// The compatible-energy share of pair (i, j) for i, affine in the pair work
+    /// w = v_ij^½·A_ij: share = α w + β (diffusion `d` included), from the consistent works
+    /// e_i, e_j. Paper eq. 13: f_ij = w/(e_i + e_j), share e_i f_ij = (e_i/Σe) w, where Σe is
+    /// not too small (else the defect split); spec §1.7: e_i + w_i (w − Σe), w_i + w_j = 1
+    /// exactly (computed in index order). Both views of a pair sum to w up to round-off.
+    #[inline(always)]
+    fn partition(&self, i: usize, j: usize, e_i: f64, e_j: f64, d: f64) -> (f64, f64) {
+        let sum = e_i + e_j;
+        let paper = self.config.energy_partition == EnergyPartition::PaperFij;
+        if paper && sum != 0.0 && sum.abs() > FIJ_GUARD * (e_i.abs() + e_j.abs()) {
+            (e_i / sum, d)
+        } else {
+            let (ea, eb) = if i < j { (e_i, e_j) } else { (e_j, e_i) };
+            let wa = (ea.abs() + TINY) / (ea.abs() + eb.abs() + 2.0 * TINY);
+            let w_i = if i < j { wa } else { 1.0 - wa };
+            (w_i, (e_i - w_i * sum) + d)
+        }
+    }
+
+    /// A_ij = −(a_i + a_j) and the (α, β) of [`Self::partition`] of pair `p` of i: what the
+    /// compatible pass needs of a pair, from the state of the evaluation.
+    #[inline(always)]
+    fn compatible_pieces(
+        &self,
+        sys: &HydroSystem<'_, D>,
+        thermo: &Thermo,
+        i: usize,
+        p: &Pair<D>,
+        vl: &[Vector<D>],
+    ) -> (Vector<D>, f64, f64) {
+        let pa = self.accel(sys, thermo, i, p);
+        let (vsi, vsj) = self.interface_velocities(sys, thermo, i, p, vl, pa.same, pa.cond);
+        let d = if pa.same {
+            self.energy_diffusion(sys, thermo, i, p, vl)
+        } else {
+            0.0
+        };
+        let e_i = -2.0 * pa.a_i.dot(&(vl[i] - vsi));
+        let e_j = -2.0 * pa.a_j.dot(&(vsj - vl[p.j]));
+        let (alpha, beta) = self.partition(i, p.j, e_i, e_j, d);
+        (-(pa.a_i + pa.a_j), alpha, beta)
+    }
+
     /// Energy diffusion per unit partner mass (paper eq. 23), antisymmetric under i ↔ j.
     #[inline(always)]
     fn energy_diffusion(
@@ -712,6 +764,7 @@ where
         } else {
             self.v_loop.clear();
         }
+        let mut cache = std::mem::take(&mut self.cache);
         let this = &*self;
         let vl = this.loop_velocities(sys);
         let cd = match this.config.density_diffusion {
@@ -722,67 +775,73 @@ where
         let strength = this.strength;
         let smooth = multi && this.config.viscosity_reduction == ViscosityReduction::Ramped;
         let need_gp = this.need_grad_p();
-        let accs: Vec<Acc<D>> = (0..n_real)
-            .into_par_iter()
-            .map(|i| {
-                let mut acc = Acc::<D>::default();
-                geo.for_each_pair(i, |p| {
-                    let j = p.j;
-                    let pa = this.accel(sys, thermo, i, p);
-                    acc.dv += (pa.a_i + pa.a_j) * mass[j];
-                    let (vsi, _) =
-                        this.interface_velocities(sys, thermo, i, p, vl, pa.same, pa.cond);
-                    let dvi = vl[i] - vsi;
-                    // Consistent work (eq. 12, sign corrected) plus energy diffusion (eq. 23).
-                    let e_i = -2.0 * pa.a_i.dot(&dvi);
-                    let d = if pa.same {
-                        this.energy_diffusion(sys, thermo, i, p, vl)
-                    } else {
-                        0.0
-                    };
-                    acc.du += mass[j] * (e_i + d);
-                    let vol_j = mass[j] / rho[j];
-                    acc.div += vol_j * dvi.dot(&p.grad_i);
-                    if pa.same && cd > 0.0 {
-                        // Paper eq. 22.
-                        let hb = 0.5 * (h[i] + h[j]);
-                        let cb = 0.5 * (thermo.sound_speed[i] + thermo.sound_speed[j]);
-                        let gbar = (p.grad_i + p.grad_j) * 0.5;
-                        acc.drho_diff -=
-                            cd * mass[j] * (rho[j] - rho[i]) * cb * hb * p.r_ij.dot(&gbar)
-                                / (rho[j] * (p.r * p.r + DIFF_EPS2 * hb * hb));
+        // One particle's pair loop; with `cache`, also the pieces the compatible pass needs
+        // (the same expressions as `compatible_pieces`, hence the same bits).
+        let body = |i: usize, mut cache: Option<&mut Vec<f64>>| -> Acc<D> {
+            let mut acc = Acc::<D>::default();
+            geo.for_each_pair(i, |p| {
+                let j = p.j;
+                let pa = this.accel(sys, thermo, i, p);
+                acc.dv += (pa.a_i + pa.a_j) * mass[j];
+                let (vsi, vsj) = this.interface_velocities(sys, thermo, i, p, vl, pa.same, pa.cond);
+                let dvi = vl[i] - vsi;
+                // Consistent work (eq. 12, sign corrected) plus energy diffusion (eq. 23).
+                let e_i = -2.0 * pa.a_i.dot(&dvi);
+                let d = if pa.same {
+                    this.energy_diffusion(sys, thermo, i, p, vl)
+                } else {
+                    0.0
+                };
+                acc.du += mass[j] * (e_i + d);
+                if let Some(c) = cache.as_deref_mut() {
+                    let e_j = -2.0 * pa.a_j.dot(&(vsj - vl[j]));
+                    let (alpha, beta) = this.partition(i, j, e_i, e_j, d);
+                    c.extend_from_slice((-(pa.a_i + pa.a_j)).as_slice());
+                    c.push(alpha);
+                    c.push(beta);
+                }
+                let vol_j = mass[j] / rho[j];
+                acc.div += vol_j * dvi.dot(&p.grad_i);
+                if pa.same && cd > 0.0 {
+                    // Paper eq. 22.
+                    let hb = 0.5 * (h[i] + h[j]);
+                    let cb = 0.5 * (thermo.sound_speed[i] + thermo.sound_speed[j]);
+                    let gbar = (p.grad_i + p.grad_j) * 0.5;
+                    acc.drho_diff -= cd * mass[j] * (rho[j] - rho[i]) * cb * hb * p.r_ij.dot(&gbar)
+                        / (rho[j] * (p.r * p.r + DIFF_EPS2 * hb * hb));
+                }
+                let v_ij = vel[i] - vel[j];
+                acc.kin
+                    .add_weighted(sys, i, p, vol_j, &(dvi * 2.0), pa.q_i, v_ij.norm(), None);
+                if strength && pa.same {
+                    acc.a_loc -= (v_ij * p.grad_i.transpose()) * vol_j;
+                    acc.m_loc -= (p.r_ij * p.grad_i.transpose()) * vol_j;
+                }
+                if need_gp {
+                    acc.gp -= p.grad_i * (vol_j * (thermo.pressure[i] - thermo.pressure[j]));
+                }
+                if multi {
+                    if !pa.same {
+                        // Eq. 24 with the corrected sign: ∇W_i points towards j, so the
+                        // sum over the other material points out of i's material.
+                        acc.normal += p.grad_i * vol_j;
+                        acc.n_iface += 1;
                     }
-                    let v_ij = vel[i] - vel[j];
-                    acc.kin
-                        .add_weighted(sys, i, p, vol_j, &(dvi * 2.0), pa.q_i, v_ij.norm(), None);
-                    if strength && pa.same {
-                        acc.a_loc -= (v_ij * p.grad_i.transpose()) * vol_j;
-                        acc.m_loc -= (p.r_ij * p.grad_i.transpose()) * vol_j;
-                    }
-                    if need_gp {
-                        acc.gp -= p.grad_i * (vol_j * (thermo.pressure[i] - thermo.pressure[j]));
-                    }
-                    if multi {
-                        if !pa.same {
-                            // Eq. 24 with the corrected sign: ∇W_i points towards j, so the
-                            // sum over the other material points out of i's material.
-                            acc.normal += p.grad_i * vol_j;
-                            acc.n_iface += 1;
+                    if smooth {
+                        let (ni, nj) = (this.normal_lag[i], this.normal_lag[j]);
+                        if ni != Vector::<D>::zeros() && nj != Vector::<D>::zeros() {
+                            let s = if pa.same { 1.0 } else { -1.0 };
+                            let w = vol_j * 0.5 * (p.w_i + p.w_j);
+                            acc.sm_num += w * (s * ni.dot(&nj)).max(0.0);
+                            acc.sm_den += w;
                         }
-                        if smooth {
-                            let (ni, nj) = (this.normal_lag[i], this.normal_lag[j]);
-                            if ni != Vector::<D>::zeros() && nj != Vector::<D>::zeros() {
-                                let s = if pa.same { 1.0 } else { -1.0 };
-                                let w = vol_j * 0.5 * (p.w_i + p.w_j);
-                                acc.sm_num += w * (s * ni.dot(&nj)).max(0.0);
-                                acc.sm_den += w;
-                            }
-                        }
                     }
-                });
-                acc
-            })
-            .collect();
+                }
+            });
+            acc
+        };
+        let accs = cache.evaluate(this.config.pair_cache, n, n_real, body);
+        self.cache = cache;
         let kins: Vec<KinAcc<D>> = accs.iter().map(|a| a.kin).collect();
         finish_kinematics(sys, &self.ideal_h, &kins, |_| 1.0, out);
         for (i, a) in accs.iter().enumerate() {
@@ -870,46 +929,27 @@ where
         let geo = PairGeometry::of(sys, &self.kernel);
         let mass = sys.particles.mass();
         let vl = self.loop_velocities(sys);
-        let paper = self.config.energy_partition == EnergyPartition::PaperFij;
-        out[..sys.n_real]
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(i, o)| {
-                let mut du = 0.0;
-                geo.for_each_pair(i, |p| {
-                    let j = p.j;
-                    let pa = self.accel(sys, thermo, i, p);
-                    // Pair work per unit mass product with the time-centred velocities:
-                    // m_i u̇_i + m_j u̇_j = m_i m_j v_ij^½·A_ij, A_ij = −(a_i + a_j).
-                    let a = -(pa.a_i + pa.a_j);
-                    let work = (v_half[i] - v_half[j]).dot(&a);
-                    let (vsi, vsj) =
-                        self.interface_velocities(sys, thermo, i, p, vl, pa.same, pa.cond);
-                    let e_i = -2.0 * pa.a_i.dot(&(vl[i] - vsi));
-                    let e_j = -2.0 * pa.a_j.dot(&(vsj - vl[j]));
-                    let d = if pa.same {
-                        self.energy_diffusion(sys, thermo, i, p, vl)
-                    } else {
-                        0.0
-                    };
-                    let sum = e_i + e_j;
-                    let share =
-                        if paper && sum != 0.0 && sum.abs() > FIJ_GUARD * (e_i.abs() + e_j.abs()) {
-                            // Eq. 13: f_ij = v_ij·A/(e_i + e_j), the same number seen from j.
-                            (work / sum) * e_i
-                        } else {
-                            // Spec §1.7: keep the consistent work, split the defect by |e|. The
-                            // weight is computed in index order so that w_i + w_j = 1 exactly.
-                            let delta = work - sum;
-                            let (ea, eb) = if i < j { (e_i, e_j) } else { (e_j, e_i) };
-                            let wa = (ea.abs() + TINY) / (ea.abs() + eb.abs() + 2.0 * TINY);
-                            let w_i = if i < j { wa } else { 1.0 - wa };
-                            e_i + w_i * delta
-                        };
-                    du += mass[j] * (share + d);
-                });
-                *o = du;
-            });
+        // Pair work per unit mass product with the time-centred velocities:
+        // m_i u̇_i + m_j u̇_j = m_i m_j v_ij^½·A_ij, A_ij = −(a_i + a_j); i's share is
+        // α w + β (`partition`). Cached per pair: [A_ij, α, β].
+        self.cache.compatible(
+            &geo,
+            sys.particles.len(),
+            sys.n_real,
+            D + 2,
+            out,
+            |i, p, buf| {
+                let (a, alpha, beta) = self.compatible_pieces(sys, thermo, i, p, vl);
+                buf.extend_from_slice(a.as_slice());
+                buf.push(alpha);
+                buf.push(beta);
+            },
+            |i, j, e| {
+                let a = Vector::<D>::from_column_slice(&e[..D]);
+                let work = (v_half[i] - v_half[j]).dot(&a);
+                mass[j] * (e[D] * work + e[D + 1])
+            },
+        );
     }
 
     fn save_state(&self) -> Vec<f64> {
@@ -939,6 +979,7 @@ where
     }
 
     fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError> {
+        self.cache.clear();
         if data.is_empty() {
             for v in [&mut self.grad_v_lag, &mut self.grad_v_next] {
                 v.clear();

@@ -1,0 +1,243 @@
+//! FSISPH's pair cache (`FsisphConfig::pair_cache`) keeps exactly the pieces the compatible
+//! pass would recompute, so a run with it is bitwise the run without it: both presets, both
+//! energy partitions, RK2 and leapfrog, 1 and 2 threads, and across a restart (whose first
+//! compatible pass has no cache and recomputes).
+
+mod fsisph_support;
+use fsisph_hydro::{DensityUpdate, EnergyPartition, FsisphConfig};
+use fsisph_support::*;
+use sph_core::{MaterialId, ParticleInit, Particles, Vector};
+use sph_integrators::{IntegratorConfig, IntegratorKind, Simulation};
+use sph_neighbors::{CellList, Domain};
+use std::sync::Arc;
+
+/// A periodic 16² box: a liquid disk (stiffened gas, continuity, 20:1) in a gas, jittered,
+/// with a shearing and compressing velocity field, so the interface state, the viscosity
+/// and both diffusions are active.
+fn scene(config: FsisphConfig, kind: IntegratorKind) -> Sim<2> {
+    let mut materials = Materials::new();
+    materials.add("gas", gas(1.4)).unwrap();
+    let mut liquid = Material::fluid(Arc::new(sph_eos::StiffenedGas::new(4.4, 1.0).unwrap()));
+    liquid.density = DensityUpdate::Continuity;
+    materials.add("liquid", liquid).unwrap();
+    let n = 16;
+    let dx = 1.0 / n as f64;
+    let tau = std::f64::consts::TAU;
+    let mut p = Particles::<2>::new();
+    for b in 0..n {
+        for a in 0..n {
+            let jit = 0.1 * dx * (((a * 7 + b * 13) % 11) as f64 / 11.0 - 0.5);
+            let x = Vector::<2>::new((a as f64 + 0.5) * dx + jit, (b as f64 + 0.5) * dx - jit);
+            let inside = (x - Vector::<2>::new(0.5, 0.5)).norm() < 0.3;
+            let rho = if inside { 20.0 } else { 1.0 };
+            let u = if inside {
+                (1.0 + 4.4) / (3.4 * rho)
+            } else {
+                1.0 / (0.4 * rho)
+            };
+            p.push(ParticleInit {
+                pos: x,
+                vel: Vector::<2>::new(
+                    0.2 * (tau * x.y).sin() + 0.1 * (tau * x.x).cos(),
+                    0.2 * (tau * x.x).sin(),
+                ),
+                mass: rho * dx * dx,
+                rho,
+                u,
+                h: 3.0 * dx,
+                material: MaterialId(inside as u16),
+            });
+        }
+    }
+    let domain = Domain::periodic(Vector::<2>::zeros(), Vector::<2>::new(1.0, 1.0));
+    let mut config = config;
+    config.smoothing.n_per_h = 3.0;
+    let f = AnyForm::with_config(config, viscosity(3.0));
+    let ic = IntegratorConfig {
+        kind,
+        ..IntegratorConfig::default()
+    };
+    Simulation::new(p, materials, domain, f, CellList::default(), ic).unwrap()
+}
+
+fn bits(sim: &Sim<2>) -> Vec<u64> {
+    let p = sim.particles();
+    let mut out = vec![sim.time().to_bits()];
+    for i in 0..sim.n_real() {
+        out.extend(p.pos()[i].iter().map(|x| x.to_bits()));
+        out.extend(p.vel()[i].iter().map(|x| x.to_bits()));
+        out.extend([p.rho()[i].to_bits(), p.u()[i].to_bits(), p.h()[i].to_bits()]);
+    }
+    out
+}
+
+fn run(sim: &mut Sim<2>, steps: usize) {
+    for _ in 0..steps {
+        sim.step(f64::INFINITY).unwrap();
+    }
+}
+
+fn configs() -> Vec<(&'static str, FsisphConfig)> {
+    let mut paper_defect = FsisphConfig::paper();
+    paper_defect.energy_partition = EnergyPartition::DefectSplit;
+    vec![
+        ("paper", FsisphConfig::paper()),
+        ("hllc", FsisphConfig::hllc()),
+        ("paper+defect", paper_defect),
+    ]
+}
+
+fn cached(mut c: FsisphConfig) -> FsisphConfig {
+    c.pair_cache = true;
+    c
+}
+
+#[test]
+fn pair_cache_changes_no_bit() {
+    for (name, c) in configs() {
+        for kind in [IntegratorKind::Rk2, IntegratorKind::LeapfrogKdk] {
+            let mut reference = scene(c.clone(), kind);
+            reference.initialize().unwrap();
+            run(&mut reference, 10);
+            let e0 = {
+                let mut s = scene(c.clone(), kind);
+                s.initialize().unwrap();
+                s.total_energy()
+            };
+            // The run did something: energy moved between kinetic and thermal (and is
+            // conserved to round-off by the compatible update the cache feeds).
+            assert!(
+                ((reference.total_energy() - e0) / e0).abs() < 1e-12,
+                "{name}"
+            );
+            for threads in [1, 2] {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                let mut with = scene(cached(c.clone()), kind);
+                pool.install(|| {
+                    with.initialize().unwrap();
+                    run(&mut with, 10);
+                });
+                assert!(
+                    bits(&with) == bits(&reference),
+                    "{name}, {kind:?}, {threads} threads"
+                );
+                // The cache was filled and, under RK2 (every compatible pass right after its
+                // evaluation), read every time: otherwise this test would compare the
+                // recomputation with itself.
+                let AnyForm::Fsisph(f) = with.formulation() else {
+                    panic!("not FSISPH")
+                };
+                let (bytes, recomputed) = f.pair_cache_stats();
+                assert!(bytes > 256 * 20 * 32, "{name}: cache {bytes} B");
+                if kind == IntegratorKind::Rk2 {
+                    assert_eq!(recomputed, 0, "{name}: {recomputed} blocks recomputed");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn restart_with_pair_cache_is_bitwise() {
+    for (name, c) in configs() {
+        for kind in [IntegratorKind::Rk2, IntegratorKind::LeapfrogKdk] {
+            let mut first = scene(cached(c.clone()), kind);
+            first.initialize().unwrap();
+            run(&mut first, 4);
+            let (particles, state) = first.checkpoint();
+            let mut resumed = scene(cached(c.clone()), kind);
+            resumed.restore(particles, state).unwrap();
+            run(&mut first, 4);
+            run(&mut resumed, 4);
+            assert!(bits(&first) == bits(&resumed), "{name}, {kind:?}");
+        }
+    }
+}
+
+/// PSPH: two γ-law gases (ratio 4) in the same box; the cached Δ_ij give the same bits.
+fn psph_scene(cache: bool, kind: IntegratorKind) -> Sim<2> {
+    let mut materials = Materials::new();
+    materials.add("light", gas(1.4)).unwrap();
+    materials.add("heavy", gas(5.0 / 3.0)).unwrap();
+    let n = 16;
+    let dx = 1.0 / n as f64;
+    let tau = std::f64::consts::TAU;
+    let mut p = Particles::<2>::new();
+    for b in 0..n {
+        for a in 0..n {
+            let jit = 0.1 * dx * (((a * 7 + b * 13) % 11) as f64 / 11.0 - 0.5);
+            let x = Vector::<2>::new((a as f64 + 0.5) * dx + jit, (b as f64 + 0.5) * dx - jit);
+            let inside = (x.y - 0.5).abs() < 0.25;
+            let (rho, gm1) = if inside { (4.0, 2.0 / 3.0) } else { (1.0, 0.4) };
+            p.push(ParticleInit {
+                pos: x,
+                vel: Vector::<2>::new(0.3 * (tau * x.y).sin(), 0.2 * (tau * x.x).sin()),
+                mass: rho * dx * dx,
+                rho,
+                u: 1.0 / (gm1 * rho),
+                h: 3.0 * dx,
+                material: MaterialId(inside as u16),
+            });
+        }
+    }
+    let domain = Domain::periodic(Vector::<2>::zeros(), Vector::<2>::new(1.0, 1.0));
+    let mut c = fsisph_hydro::PsphConfig {
+        pair_cache: cache,
+        ..Default::default()
+    };
+    c.smoothing.n_per_h = 3.0;
+    let f = AnyForm::Psph(fsisph_hydro::Psph::new(
+        sph_kernels::KernelKind::WendlandC4,
+        viscosity(3.0),
+        c,
+    ));
+    let ic = IntegratorConfig {
+        kind,
+        ..IntegratorConfig::default()
+    };
+    Simulation::new(p, materials, domain, f, CellList::default(), ic).unwrap()
+}
+
+#[test]
+fn psph_pair_cache_changes_no_bit_and_restarts_bitwise() {
+    for kind in [IntegratorKind::Rk2, IntegratorKind::LeapfrogKdk] {
+        let mut reference = psph_scene(false, kind);
+        reference.initialize().unwrap();
+        run(&mut reference, 10);
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut with = psph_scene(true, kind);
+            pool.install(|| {
+                with.initialize().unwrap();
+                run(&mut with, 10);
+            });
+            assert!(
+                bits(&with) == bits(&reference),
+                "{kind:?}, {threads} threads"
+            );
+            let AnyForm::Psph(f) = with.formulation() else {
+                panic!("not PSPH")
+            };
+            let (bytes, recomputed) = f.pair_cache_stats();
+            assert!(bytes > 256 * 20 * 16, "cache {bytes} B");
+            if kind == IntegratorKind::Rk2 {
+                assert_eq!(recomputed, 0);
+            }
+        }
+        let mut first = psph_scene(true, kind);
+        first.initialize().unwrap();
+        run(&mut first, 4);
+        let (particles, state) = first.checkpoint();
+        let mut resumed = psph_scene(true, kind);
+        resumed.restore(particles, state).unwrap();
+        run(&mut first, 4);
+        run(&mut resumed, 4);
+        assert!(bits(&first) == bits(&resumed), "{kind:?} restart");
+    }
+}
