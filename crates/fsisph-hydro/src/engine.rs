@@ -237,12 +237,11 @@ impl PairCache {
     /// The compatible pass: `out[i] = Σ_j term(i, j, values_ij)` over the pairs of each real
     /// particle i within support, in row order, with the cached values where valid and
     /// otherwise `pieces(i, p, buf)` (which appends the same `stride` values the evaluation
-    /// cached) recomputed pair by pair.
+    /// cached) recomputed pair by pair. `shape` = (all particles, real particles) now.
     pub fn compatible<const D: usize, K: Kernel<D>>(
         &self,
         geo: &PairGeometry<'_, D, K>,
-        n: usize,
-        n_real: usize,
+        (n, n_real): (usize, usize),
         stride: usize,
         out: &mut [f64],
         pieces: impl Fn(usize, &Pair<D>, &mut Vec<f64>) + Sync,

@@ -382,8 +382,7 @@ where
         // A_ij = −m_j Δ_ij, shared by Owen weights (spec §3.1). Cached per pair: Δ_ij.
         self.cache.compatible(
             &geo,
-            sys.particles.len(),
-            sys.n_real,
+            (sys.particles.len(), sys.n_real),
             D,
             out,
             |i, p, buf| buf.extend_from_slice(self.terms(sys, thermo, i, p).delta.as_slice()),

@@ -934,8 +934,7 @@ where
         // α w + β (`partition`). Cached per pair: [A_ij, α, β].
         self.cache.compatible(
             &geo,
-            sys.particles.len(),
-            sys.n_real,
+            (sys.particles.len(), sys.n_real),
             D + 2,
             out,
             |i, p, buf| {
