@@ -53,6 +53,7 @@ fn noh_planar_psph_gather_density_is_worse() {
             n_per_h: 1.35,
             ..Default::default()
         },
+        pair_cache: false,
     };
     let q = noh_viscosity(1.35, 2.0, 2.0);
     let f = AnyForm::Psph(Psph::new(KernelKind::QuinticSpline, q, config));
