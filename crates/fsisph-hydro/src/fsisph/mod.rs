@@ -84,6 +84,15 @@ pub struct Fsisph<const D: usize, K, Q> {
     cache: PairCache,
 }
 
+/// A pair's accelerations, interface velocities, diffusion and consistent work of i.
+struct PairCore<const D: usize> {
+    pa: PairAccel<D>,
+    vsi: Vector<D>,
+    vsj: Vector<D>,
+    d: f64,
+    e_i: f64,
+}
+
 /// The acceleration pieces of one pair.
 struct PairAccel<const D: usize> {
     a_i: Vector<D>,
@@ -535,17 +544,18 @@ where
         }
     }
 
-    /// A_ij = −(a_i + a_j) and the (α, β) of [`Self::partition`] of pair `p` of i: what the
-    /// compatible pass needs of a pair, from the state of the evaluation.
+    /// What both the force loop and the compatible pass compute of a pair: the accelerations,
+    /// the interface velocities, the energy diffusion `d` and i's consistent work
+    /// e_i = −2 a_i·(v_i − v*_i) (eq. 12, sign corrected).
     #[inline(always)]
-    fn compatible_pieces(
+    fn pair_core(
         &self,
         sys: &HydroSystem<'_, D>,
         thermo: &Thermo,
         i: usize,
         p: &Pair<D>,
         vl: &[Vector<D>],
-    ) -> (Vector<D>, f64, f64) {
+    ) -> PairCore<D> {
         let pa = self.accel(sys, thermo, i, p);
         let (vsi, vsj) = self.interface_velocities(sys, thermo, i, p, vl, pa.same, pa.cond);
         let d = if pa.same {
@@ -554,9 +564,22 @@ where
             0.0
         };
         let e_i = -2.0 * pa.a_i.dot(&(vl[i] - vsi));
-        let e_j = -2.0 * pa.a_j.dot(&(vsj - vl[p.j]));
-        let (alpha, beta) = self.partition(i, p.j, e_i, e_j, d);
-        (-(pa.a_i + pa.a_j), alpha, beta)
+        PairCore {
+            pa,
+            vsi,
+            vsj,
+            d,
+            e_i,
+        }
+    }
+
+    /// The (α, β) of [`Self::partition`] of a pair (neighbour `j`) from its [`PairCore`]: with
+    /// A_ij = −(a_i + a_j), what the compatible pass needs of it.
+    #[inline(always)]
+    fn compatible_pieces(&self, i: usize, j: usize, c: &PairCore<D>, vl: &[Vector<D>]) -> [f64; 2] {
+        let e_j = -2.0 * c.pa.a_j.dot(&(c.vsj - vl[j]));
+        let (alpha, beta) = self.partition(i, j, c.e_i, e_j, c.d);
+        [alpha, beta]
     }
 
     /// Energy diffusion per unit partner mass (paper eq. 23), antisymmetric under i ↔ j.
@@ -781,24 +804,15 @@ where
             let mut acc = Acc::<D>::default();
             geo.for_each_pair(i, |p| {
                 let j = p.j;
-                let pa = this.accel(sys, thermo, i, p);
+                let core = this.pair_core(sys, thermo, i, p, vl);
+                let pa = &core.pa;
                 acc.dv += (pa.a_i + pa.a_j) * mass[j];
-                let (vsi, vsj) = this.interface_velocities(sys, thermo, i, p, vl, pa.same, pa.cond);
-                let dvi = vl[i] - vsi;
+                let dvi = vl[i] - core.vsi;
                 // Consistent work (eq. 12, sign corrected) plus energy diffusion (eq. 23).
-                let e_i = -2.0 * pa.a_i.dot(&dvi);
-                let d = if pa.same {
-                    this.energy_diffusion(sys, thermo, i, p, vl)
-                } else {
-                    0.0
-                };
-                acc.du += mass[j] * (e_i + d);
+                acc.du += mass[j] * (core.e_i + core.d);
                 if let Some(c) = cache.as_deref_mut() {
-                    let e_j = -2.0 * pa.a_j.dot(&(vsj - vl[j]));
-                    let (alpha, beta) = this.partition(i, j, e_i, e_j, d);
                     c.extend_from_slice((-(pa.a_i + pa.a_j)).as_slice());
-                    c.push(alpha);
-                    c.push(beta);
+                    c.extend_from_slice(&this.compatible_pieces(i, j, &core, vl));
                 }
                 let vol_j = mass[j] / rho[j];
                 acc.div += vol_j * dvi.dot(&p.grad_i);
@@ -938,10 +952,9 @@ where
             D + 2,
             out,
             |i, p, buf| {
-                let (a, alpha, beta) = self.compatible_pieces(sys, thermo, i, p, vl);
-                buf.extend_from_slice(a.as_slice());
-                buf.push(alpha);
-                buf.push(beta);
+                let core = self.pair_core(sys, thermo, i, p, vl);
+                buf.extend_from_slice((-(core.pa.a_i + core.pa.a_j)).as_slice());
+                buf.extend_from_slice(&self.compatible_pieces(i, p.j, &core, vl));
             },
             |i, j, e| {
                 let a = Vector::<D>::from_column_slice(&e[..D]);
