@@ -47,6 +47,12 @@ pub struct SphConfig {
     /// per particle. Off by default.
     #[serde(default)]
     pub pair_cache: bool,
+    /// Count neighbours of another material in the density sum with i's own mass (the
+    /// reference code's multi-material choice, spec §3.1: no smearing of ρ across a
+    /// contact) instead of their own (textbook SPH, the default). Changes nothing within one
+    /// material.
+    #[serde(default)]
+    pub own_mass_across_materials: bool,
 }
 
 impl Default for SphConfig {
@@ -57,6 +63,7 @@ impl Default for SphConfig {
             density_sum: DensitySum::Scatter,
             smoothing: SmoothingConfig::default(),
             pair_cache: false,
+            own_mass_across_materials: false,
         }
     }
 }
@@ -476,6 +483,7 @@ where
             .collect();
         let mat = part.material();
         let density_sum = self.config.density_sum;
+        let own_mass = self.config.own_mass_across_materials;
         let kernel = &self.kernel;
         let extent = kernel.extent();
         let w0 = kernel.w(0.0);
@@ -491,13 +499,21 @@ where
                     let mut sum = mass[i] * (w0 * pow_d::<D>(inv_h[i]));
                     // Pairs outside the support of the h used contribute exactly 0: skip them
                     // before the square root.
+                    // m̂_j: the neighbour's mass, or i's own across materials (spec §3.1).
+                    let m_hat = |j: usize| {
+                        if own_mass && mat[j] != mat[i] {
+                            mass[i]
+                        } else {
+                            mass[j]
+                        }
+                    };
                     match density_sum {
                         DensitySum::Gather => {
                             let reach = extent * geo.h[i];
                             let (ih, norm) = (inv_h[i], pow_d::<D>(inv_h[i]));
                             for_each_near(&geo, i, |j, _, r2| {
                                 if r2 < reach * reach {
-                                    sum += mass[j] * (kernel.w(r2.sqrt() * ih) * norm);
+                                    sum += m_hat(j) * (kernel.w(r2.sqrt() * ih) * norm);
                                 }
                             });
                         }
@@ -506,7 +522,7 @@ where
                                 let reach = extent * geo.h[j];
                                 if r2 < reach * reach {
                                     let ih = inv_h[j];
-                                    sum += mass[j] * (kernel.w(r2.sqrt() * ih) * pow_d::<D>(ih));
+                                    sum += m_hat(j) * (kernel.w(r2.sqrt() * ih) * pow_d::<D>(ih));
                                 }
                             });
                         }

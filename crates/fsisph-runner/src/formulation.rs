@@ -62,6 +62,7 @@ where
                 density_sum,
                 smoothing,
                 pair_cache: scene.sph.pair_cache,
+                own_mass_across_materials: scene.sph.own_mass_across_materials,
             };
             let sph = ClassicSph::<D, KernelKind, AnyViscosity>::new(
                 scene.kernel.kind,

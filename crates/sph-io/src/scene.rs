@@ -527,6 +527,11 @@ pub struct SphSpec {
     /// FSISPH's is `fsisph.options.pair_cache`.
     #[serde(default)]
     pub pair_cache: bool,
+    /// Classic SPH only: count other-material neighbours in the density sum with the
+    /// particle's own mass (the reference code's multi-material choice; default false, the
+    /// textbook sum).
+    #[serde(default)]
+    pub own_mass_across_materials: bool,
 }
 
 /// `[sph] density_sum`: which smoothing length weighs a neighbour in the density sum.
@@ -547,6 +552,7 @@ impl Default for SphSpec {
             xsph: 0.0,
             density_sum: DensitySumSpec::Scatter,
             pair_cache: false,
+            own_mass_across_materials: false,
         }
     }
 }
