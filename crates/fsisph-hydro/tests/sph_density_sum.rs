@@ -75,5 +75,8 @@ fn own_mass_keeps_each_side_at_its_density() {
         .zip(&exact)
         .map(|(a, b)| (a / b - 1.0).abs())
         .fold(0.0, f64::max);
-    assert!(worst_textbook > 0.3, "textbook sum off by only {worst_textbook}");
+    assert!(
+        worst_textbook > 0.3,
+        "textbook sum off by only {worst_textbook}"
+    );
 }

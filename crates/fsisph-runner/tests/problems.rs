@@ -218,6 +218,29 @@ fn kh_sharp_psph_and_fsisph_grow_the_mode_beyond_sph_ci_size() {
     }
     assert!(m["psph"] > 2.0 * m["sph"], "{m:?}");
     assert!(m["fsisph"] > 2.0 * m["sph"], "{m:?}");
+    // Classic SPH at its best at a contact: the reference code's own-mass density sum does
+    // not smear ρ across it (measured 2026-12-14: M(2τ) 0.0106, twice the textbook sum's,
+    // still a third of PSPH's). The claim must hold against it too (gate: above 1.5 × it).
+    let o = run_problem(
+        "kh-sharp",
+        "sph",
+        &[
+            "setup.n=48",
+            "scene.end_time=2.1213",
+            "sph.own_mass_across_materials=true",
+        ],
+    );
+    let own = o.at("mode_amplitude", 2.1213);
+    eprintln!("kh-sharp 48² sph (own-mass density): M(2τ) {own:.4}");
+    assert!(
+        own > m["sph"],
+        "own-mass SPH {own} vs textbook {}",
+        m["sph"]
+    );
+    assert!(
+        m["psph"] > 1.5 * own && m["fsisph"] > 1.5 * own,
+        "{m:?} vs {own}"
+    );
 }
 
 #[test]
