@@ -1,0 +1,17 @@
+#!/bin/bash
+# The full-resolution paper runs (issue 6), one formulation at a time on 1 thread, each
+# checkpointing every 10 min; rerun this script in a later session to continue (compare --resume).
+# Pair caches on for PSPH/FSISPH (bitwise the same runs, 13-32 % less work). The sharp-KH SPH run
+# was made earlier without its cache (same bits), so the KH comparison runs psph,fsisph here and
+# rebuilds the three-way report at the end.
+cd /work/main
+C=target/release/compare
+common="--threads 1 --schedule sequential --set output.checkpoint_wall_seconds=600 --set sph.pair_cache=true --set fsisph.options={pair_cache=true} --resume"
+echo "queue start $(date)" >> out/full/queue.log
+$C scenes/kh-sharp.toml --out out/full/kh-sharp-256 --formulations psph,fsisph $common >> out/full/queue.log 2>&1
+echo "kh-sharp rc=$? $(date)" >> out/full/queue.log
+$C scenes/kh-sharp.toml --out out/full/kh-sharp-256 --report-only >> out/full/queue.log 2>&1
+$C scenes/blob.toml --out out/full/blob-1024 $common >> out/full/queue.log 2>&1
+echo "blob rc=$? $(date)" >> out/full/queue.log
+$C scenes/shock-water-column.toml --out out/full/water-column-50 --formulations fsisph,sph $common >> out/full/queue.log 2>&1
+echo "water-column rc=$? $(date)" >> out/full/queue.log
