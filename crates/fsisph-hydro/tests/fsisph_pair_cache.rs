@@ -1,7 +1,8 @@
-//! FSISPH's pair cache (`FsisphConfig::pair_cache`) keeps exactly the pieces the compatible
-//! pass would recompute, so a run with it is bitwise the run without it: both presets, both
-//! energy partitions, RK2 and leapfrog, 1 and 2 threads, and across a restart (whose first
-//! compatible pass has no cache and recomputes).
+//! The pair caches of FSISPH (`FsisphConfig::pair_cache`) and PSPH (`PsphConfig::pair_cache`)
+//! keep exactly the pieces the compatible pass would recompute, so a run with one is bitwise
+//! the run without it: both FSISPH presets and energy partitions, PSPH with two gases, RK2 and
+//! leapfrog, 1 and 2 threads, and across a restart (whose first compatible pass has no cache
+//! and recomputes).
 
 mod fsisph_support;
 use fsisph_hydro::{DensityUpdate, EnergyPartition, FsisphConfig};
@@ -87,73 +88,73 @@ fn configs() -> Vec<(&'static str, FsisphConfig)> {
     ]
 }
 
-fn cached(mut c: FsisphConfig) -> FsisphConfig {
-    c.pair_cache = true;
-    c
+/// (cache bytes, blocks recomputed) of the simulation's PSPH or FSISPH.
+fn cache_stats(sim: &Sim<2>) -> (usize, usize) {
+    match sim.formulation() {
+        AnyForm::Fsisph(f) => f.pair_cache_stats(),
+        AnyForm::Psph(f) => f.pair_cache_stats(),
+        AnyForm::Sph(_) => panic!("classic SPH's cache is tested in sph-integrators"),
+    }
 }
 
-#[test]
-fn pair_cache_changes_no_bit() {
-    for (name, c) in configs() {
-        for kind in [IntegratorKind::Rk2, IntegratorKind::LeapfrogKdk] {
-            let mut reference = scene(c.clone(), kind);
-            reference.initialize().unwrap();
-            run(&mut reference, 10);
-            let e0 = {
-                let mut s = scene(c.clone(), kind);
-                s.initialize().unwrap();
-                s.total_energy()
-            };
-            // The run did something: energy moved between kinetic and thermal (and is
-            // conserved to round-off by the compatible update the cache feeds).
+/// `make(cache, kind)` builds the scene. With the cache the run is bitwise the run without
+/// it (RK2 and leapfrog, 1 and 2 threads); the cache was filled (at least `min_bytes`) and,
+/// under RK2 (every compatible pass right after its evaluation), read every time — otherwise
+/// this would compare the recomputation with itself; and a restart from a checkpoint (whose
+/// first compatible pass has no cache) continues bitwise. The compatible update the cache
+/// feeds keeps total energy to round-off.
+fn check(name: &str, make: impl Fn(bool, IntegratorKind) -> Sim<2>, min_bytes: usize) {
+    for kind in [IntegratorKind::Rk2, IntegratorKind::LeapfrogKdk] {
+        let mut reference = make(false, kind);
+        reference.initialize().unwrap();
+        let e0 = reference.total_energy();
+        run(&mut reference, 10);
+        assert!(
+            ((reference.total_energy() - e0) / e0).abs() < 1e-12,
+            "{name}, {kind:?}: energy"
+        );
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut with = make(true, kind);
+            pool.install(|| {
+                with.initialize().unwrap();
+                run(&mut with, 10);
+            });
             assert!(
-                ((reference.total_energy() - e0) / e0).abs() < 1e-12,
-                "{name}"
+                bits(&with) == bits(&reference),
+                "{name}, {kind:?}, {threads} threads"
             );
-            for threads in [1, 2] {
-                let pool = rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
-                    .build()
-                    .unwrap();
-                let mut with = scene(cached(c.clone()), kind);
-                pool.install(|| {
-                    with.initialize().unwrap();
-                    run(&mut with, 10);
-                });
-                assert!(
-                    bits(&with) == bits(&reference),
-                    "{name}, {kind:?}, {threads} threads"
-                );
-                // The cache was filled and, under RK2 (every compatible pass right after its
-                // evaluation), read every time: otherwise this test would compare the
-                // recomputation with itself.
-                let AnyForm::Fsisph(f) = with.formulation() else {
-                    panic!("not FSISPH")
-                };
-                let (bytes, recomputed) = f.pair_cache_stats();
-                assert!(bytes > 256 * 20 * 32, "{name}: cache {bytes} B");
-                if kind == IntegratorKind::Rk2 {
-                    assert_eq!(recomputed, 0, "{name}: {recomputed} blocks recomputed");
-                }
+            let (bytes, recomputed) = cache_stats(&with);
+            assert!(bytes > min_bytes, "{name}: cache {bytes} B");
+            if kind == IntegratorKind::Rk2 {
+                assert_eq!(recomputed, 0, "{name}: {recomputed} blocks recomputed");
             }
         }
+        let mut first = make(true, kind);
+        first.initialize().unwrap();
+        run(&mut first, 4);
+        let (particles, state) = first.checkpoint();
+        let mut resumed = make(true, kind);
+        resumed.restore(particles, state).unwrap();
+        run(&mut first, 4);
+        run(&mut resumed, 4);
+        assert!(bits(&first) == bits(&resumed), "{name}, {kind:?}: restart");
     }
 }
 
 #[test]
-fn restart_with_pair_cache_is_bitwise() {
+fn fsisph_pair_cache_changes_no_bit_and_restarts_bitwise() {
     for (name, c) in configs() {
-        for kind in [IntegratorKind::Rk2, IntegratorKind::LeapfrogKdk] {
-            let mut first = scene(cached(c.clone()), kind);
-            first.initialize().unwrap();
-            run(&mut first, 4);
-            let (particles, state) = first.checkpoint();
-            let mut resumed = scene(cached(c.clone()), kind);
-            resumed.restore(particles, state).unwrap();
-            run(&mut first, 4);
-            run(&mut resumed, 4);
-            assert!(bits(&first) == bits(&resumed), "{name}, {kind:?}");
-        }
+        let make = |cache: bool, kind| {
+            let mut c = c.clone();
+            c.pair_cache = cache;
+            scene(c, kind)
+        };
+        // 256 particles × ≥ 20 pairs × 32 B.
+        check(name, make, 256 * 20 * 32);
     }
 }
 
@@ -203,41 +204,6 @@ fn psph_scene(cache: bool, kind: IntegratorKind) -> Sim<2> {
 
 #[test]
 fn psph_pair_cache_changes_no_bit_and_restarts_bitwise() {
-    for kind in [IntegratorKind::Rk2, IntegratorKind::LeapfrogKdk] {
-        let mut reference = psph_scene(false, kind);
-        reference.initialize().unwrap();
-        run(&mut reference, 10);
-        for threads in [1, 2] {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            let mut with = psph_scene(true, kind);
-            pool.install(|| {
-                with.initialize().unwrap();
-                run(&mut with, 10);
-            });
-            assert!(
-                bits(&with) == bits(&reference),
-                "{kind:?}, {threads} threads"
-            );
-            let AnyForm::Psph(f) = with.formulation() else {
-                panic!("not PSPH")
-            };
-            let (bytes, recomputed) = f.pair_cache_stats();
-            assert!(bytes > 256 * 20 * 16, "cache {bytes} B");
-            if kind == IntegratorKind::Rk2 {
-                assert_eq!(recomputed, 0);
-            }
-        }
-        let mut first = psph_scene(true, kind);
-        first.initialize().unwrap();
-        run(&mut first, 4);
-        let (particles, state) = first.checkpoint();
-        let mut resumed = psph_scene(true, kind);
-        resumed.restore(particles, state).unwrap();
-        run(&mut first, 4);
-        run(&mut resumed, 4);
-        assert!(bits(&first) == bits(&resumed), "{kind:?} restart");
-    }
+    // 256 particles × ≥ 20 pairs × 16 B.
+    check("psph", psph_scene, 256 * 20 * 16);
 }
