@@ -171,7 +171,16 @@ fn run(cli: Cli) -> Result<ExitCode, CompareError> {
         eprintln!("warning: Ctrl-C handler not installed ({e}); Ctrl-C will not checkpoint");
     }
     let (multi, bars) = progress_bars(&formulations);
-    let factory = |f: &str| bars.get(f).map(|b| progress_fn(b.clone()));
+    // Not a terminal (nohup, a batch job): a line per run every minute instead of the
+    // hidden bars.
+    let terminal = std::io::stderr().is_terminal();
+    let factory = |f: &str| {
+        if terminal {
+            bars.get(f).map(|b| progress_fn(b.clone()))
+        } else {
+            Some(fsisph_runner::log_lines(formulation_label(f), 60.0))
+        }
+    };
     let opts = CompareOptions {
         formulations,
         out_dir: out,

@@ -117,13 +117,18 @@ fn run_options(
             .expect("static template"),
     );
     let b = bar.clone();
-    let progress = Box::new(move |p: &Progress| {
-        b.set_position((1000.0 * p.time / p.end_time).round().clamp(0.0, 1000.0) as u64);
-        b.set_message(format!(
-            "{:.4e} / {:.4e}  step {}  dt {:.3e}",
-            p.time, p.end_time, p.step, p.dt
-        ));
-    });
+    // Not a terminal (nohup, a batch job): a line every minute instead of the hidden bar.
+    let progress: fsisph_runner::ProgressFn = if std::io::stderr().is_terminal() {
+        Box::new(move |p: &Progress| {
+            b.set_position((1000.0 * p.time / p.end_time).round().clamp(0.0, 1000.0) as u64);
+            b.set_message(format!(
+                "{:.4e} / {:.4e}  step {}  dt {:.3e}",
+                p.time, p.end_time, p.step, p.dt
+            ));
+        })
+    } else {
+        fsisph_runner::log_lines("run", 60.0)
+    };
     Ok((
         RunOptions {
             out_dir: out,

@@ -73,6 +73,7 @@ mod error;
 mod exact;
 mod formulation;
 mod output;
+mod progress;
 mod run;
 mod scenes;
 mod setup;
@@ -88,6 +89,7 @@ pub use formulation::{DynFormulation, build_formulation, viscosity};
 pub use output::{
     DomainBox, StateColumns, read_state_csv, render_state, write_state_csv, write_vtu_snapshot,
 };
+pub use progress::{log_lines, progress_line};
 pub use run::{
     AnyCheckpoint, Bookkeeping, Progress, ProgressFn, RunCheckpoint, RunOptions, RunOutcome,
     RunReport, default_out_dir, render_file, resume, run,
