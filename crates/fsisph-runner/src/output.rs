@@ -162,7 +162,9 @@ pub struct DomainBox {
 impl DomainBox {
     /// From a simulation domain; `None` for an open (unbounded) domain.
     pub fn of<const D: usize>(d: &sph_neighbors::Domain<D>) -> Option<Self> {
-        let bounded = (0..D).all(|a| d.lo[a].is_finite() && d.hi[a].is_finite());
+        // `Domain::open()` is the degenerate box lo = hi = 0.
+        let bounded =
+            (0..D).all(|a| d.lo[a].is_finite() && d.hi[a].is_finite() && d.lo[a] < d.hi[a]);
         bounded.then(|| Self {
             lo: d.lo.iter().copied().collect(),
             hi: d.hi.iter().copied().collect(),

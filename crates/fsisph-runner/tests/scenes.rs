@@ -305,3 +305,36 @@ fn the_three_formulations_run_the_shipped_sod() {
         let _ = std::fs::remove_dir_all(&out);
     }
 }
+
+/// The box a scene's maps are drawn in: a `[setup]`'s box with its periodic axes, or
+/// `[domain]`, or none for an open domain.
+#[test]
+fn scene_domains_come_from_the_setup_or_the_domain() {
+    let domain = |name: &str, sets: Vec<String>| {
+        let src = SceneSource::read(&scene(name), sets).unwrap();
+        let s = src.parse().unwrap();
+        fsisph_runner::scene_domain(&s, &src.file).unwrap()
+    };
+    let kh = domain("kh-mcnally.toml", vec!["setup.n=16".into()]).unwrap();
+    assert_eq!(
+        (kh.lo.clone(), kh.hi.clone()),
+        (vec![0.0, 0.0], vec![1.0, 1.0])
+    );
+    assert_eq!(kh.periodic, vec![true, true]);
+    let rt = domain("rayleigh-taylor.toml", vec![]).unwrap();
+    assert_eq!(
+        rt.periodic,
+        vec![true, false],
+        "RT: periodic in x, walls in y"
+    );
+    let bx = rt.periodic_box::<2>().unwrap();
+    assert!(bx.any() && bx.bounds().is_some());
+    assert!(rt.periodic_box::<3>().is_none(), "dimension checked");
+    // Sod has a [domain] box without periodic axes; Noh has none (open).
+    let sod = domain("sod.toml", vec![]).unwrap();
+    assert_eq!(
+        (sod.lo.clone(), sod.hi.clone(), sod.periodic.clone()),
+        (vec![0.0], vec![1.0], vec![false])
+    );
+    assert!(domain("noh-planar.toml", vec![]).is_none());
+}
