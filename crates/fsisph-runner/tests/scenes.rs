@@ -311,7 +311,7 @@ fn the_three_formulations_run_the_shipped_sod() {
 #[test]
 fn scene_domains_come_from_the_setup_or_the_domain() {
     let domain = |name: &str, sets: Vec<String>| {
-        let src = SceneSource::read(&scene(name), sets).unwrap();
+        let src = SceneSource::read(scene(name), sets).unwrap();
         let s = src.parse().unwrap();
         fsisph_runner::scene_domain(&s, &src.file).unwrap()
     };
