@@ -23,6 +23,8 @@ pub struct Pair<const D: usize> {
     pub r_ij: Vector<D>,
     /// |r_ij|.
     pub r: f64,
+    /// 1/|r_ij| (one division per pair, shared by every term that needs r̂).
+    pub inv_r: f64,
     /// W(|r_ij|, h_i).
     pub w_i: f64,
     /// W(|r_ij|, h_j).
@@ -51,6 +53,9 @@ pub struct PairGeometry<'a, const D: usize, K> {
     pub domain: &'a Domain<D>,
     /// Kernel.
     pub kernel: &'a K,
+    /// 1/h per particle when the formulation keeps it (saves a division per pair); `None`
+    /// computes 1/h_j in the pair loop, with the same expression, so the bits are the same.
+    pub inv_h: Option<&'a [f64]>,
 }
 
 /// `h^D` without `powi` for the common dimensions.
@@ -73,6 +78,23 @@ impl<'a, const D: usize, K: Kernel<D>> PairGeometry<'a, D, K> {
             neighbors: sys.neighbors,
             domain: sys.domain,
             kernel,
+            inv_h: None,
+        }
+    }
+
+    /// The same geometry with the per-particle 1/h of `inv_h` (computed as `1.0 / h`, e.g. by
+    /// [`fill_inv_h`]) instead of a division per pair.
+    pub fn with_inv_h(mut self, inv_h: &'a [f64]) -> Self {
+        debug_assert_eq!(inv_h.len(), self.h.len());
+        self.inv_h = Some(inv_h);
+        self
+    }
+
+    #[inline(always)]
+    fn inv_h_of(&self, k: usize) -> f64 {
+        match self.inv_h {
+            Some(v) => v[k],
+            None => 1.0 / self.h[k],
         }
     }
 
@@ -83,7 +105,7 @@ impl<'a, const D: usize, K: Kernel<D>> PairGeometry<'a, D, K> {
     pub fn for_each_pair(&self, i: usize, mut f: impl FnMut(&Pair<D>)) {
         let xi = self.pos[i];
         let hi = self.h[i];
-        let norm_i = 1.0 / pow_d::<D>(hi);
+        let inv_hi = self.inv_h_of(i);
         let extent = self.kernel.extent();
         for &j in self.neighbors.row(i) {
             let j = j as usize;
@@ -95,24 +117,22 @@ impl<'a, const D: usize, K: Kernel<D>> PairGeometry<'a, D, K> {
                 continue;
             }
             let r = r2.sqrt();
-            // q and the gradient factor are computed with the same expression for h_i and
-            // h_j, so that seen from j, `grad_j` is bitwise −`grad_i` seen from i (and
-            // `w_j` bitwise `w_i`): pair terms are then exactly antisymmetric.
-            let q_i = r / hi;
-            let (wi, dwi) = self.kernel.w_dw(q_i);
-            let (wj, dwj) = self.kernel.w_dw(r / hj);
-            let norm_j = 1.0 / pow_d::<D>(hj);
-            // ∇W = w'(q)/h^{D+1} r̂: the scalar factor depends only on |r| and h.
-            let gi = dwi * norm_i / (hi * r);
-            let gj = dwj * norm_j / (hj * r);
+            let inv_r = 1.0 / r;
+            // Each side's kernel values are a function of (r, 1/r, 1/h_k) only, computed with
+            // one expression for h_i and h_j, so that seen from j, `grad_j` is bitwise
+            // −`grad_i` seen from i (and `w_j` bitwise `w_i`): pair terms are then exactly
+            // antisymmetric.
+            let (w_i, dwdq_i, gi) = kernel_side::<D, K>(self.kernel, r, inv_r, inv_hi);
+            let (w_j, _, gj) = kernel_side::<D, K>(self.kernel, r, inv_r, self.inv_h_of(j));
             f(&Pair {
                 j,
                 r_ij,
                 r,
-                w_i: wi * norm_i,
-                w_j: wj * norm_j,
-                dwdq_i: dwi,
-                q_i,
+                inv_r,
+                w_i,
+                w_j,
+                dwdq_i,
+                q_i: r * inv_hi,
                 grad_i: r_ij * gi,
                 grad_j: r_ij * gj,
             });
@@ -145,6 +165,27 @@ impl<'a, const D: usize, K: Kernel<D>> PairGeometry<'a, D, K> {
     pub fn self_weight(&self, i: usize) -> f64 {
         self.kernel.w(0.0) / pow_d::<D>(self.h[i])
     }
+}
+
+/// W, w'(q) and the gradient factor g (∇W = g r_ij) of one side of a pair,
+/// g = w'(q)/(h^{D+1} r): a function of (r, 1/r, 1/h) only, so both particles of a pair compute
+/// bitwise the same values for each side.
+#[inline(always)]
+pub(crate) fn kernel_side<const D: usize, K: Kernel<D>>(
+    kernel: &K,
+    r: f64,
+    inv_r: f64,
+    inv_h: f64,
+) -> (f64, f64, f64) {
+    let (w, dw) = kernel.w_dw(r * inv_h);
+    let norm = pow_d::<D>(inv_h);
+    (w * norm, dw, dw * (norm * inv_h) * inv_r)
+}
+
+/// `out[i] = 1/h_i` (resized to `h`), the per-particle array of [`PairGeometry::with_inv_h`].
+pub fn fill_inv_h(h: &[f64], out: &mut Vec<f64>) {
+    out.resize(h.len(), 0.0);
+    par_fill(out, |i| 1.0 / h[i]);
 }
 
 /// Fill `out[i] = f(i)` for every i in parallel. Each entry depends only on its own index, so

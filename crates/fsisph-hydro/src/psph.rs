@@ -62,6 +62,8 @@ pub struct Psph<const D: usize, K, Q> {
     balsara: Vec<f64>,
     /// The evaluation's Δ_ij per pair ([`PsphConfig::pair_cache`]).
     cache: PairCache,
+    /// 1/h per particle for the pair loops (scratch, not state).
+    inv_h: Vec<f64>,
 }
 
 struct Terms<const D: usize> {
@@ -91,6 +93,7 @@ where
             grad_v_next: Vec::new(),
             balsara: Vec::new(),
             cache: PairCache::default(),
+            inv_h: Vec::new(),
         }
     }
 
@@ -254,7 +257,8 @@ where
         thermo.resize(n);
         let part = sys.particles;
         let (mass, u, h, mat) = (part.mass(), part.u(), part.h(), part.material());
-        let geo = PairGeometry::of(sys, &self.kernel);
+        crate::engine::fill_inv_h(h, &mut self.inv_h);
+        let geo = PairGeometry::of(sys, &self.kernel).with_inv_h(&self.inv_h);
         let gm1 = &self.gm1;
         let nu = D as f64;
         let w0 = self.kernel.w(0.0);
@@ -326,7 +330,8 @@ where
             *out = Derivatives::zeros(n_real);
         }
         self.promote_velocity_gradient(sys, thermo);
-        let geo = PairGeometry::of(sys, &self.kernel);
+        crate::engine::fill_inv_h(sys.particles.h(), &mut self.inv_h);
+        let geo = PairGeometry::of(sys, &self.kernel).with_inv_h(&self.inv_h);
         let mass = sys.particles.mass();
         let mut cache = std::mem::take(&mut self.cache);
         let this = &*self;
@@ -350,7 +355,16 @@ where
                 } else {
                     None
                 };
-                kin.add_weighted(sys, i, p, mass[p.j], &t.v_ij, t.q_i, t.v_ij.norm(), ratio);
+                kin.add_weighted(
+                    sys,
+                    i,
+                    p,
+                    mass[p.j],
+                    &t.v_ij,
+                    t.q_i,
+                    t.v_ij.norm_squared(),
+                    ratio,
+                );
             });
             (dv, du, kin)
         };

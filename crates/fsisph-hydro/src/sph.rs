@@ -3,7 +3,7 @@
 //! continuity and the viscosity limiter. XSPH is off by default (the paper's comparison runs
 //! all use XSPH = false; spec §9 note 4).
 
-use crate::engine::{PairGeometry, par_fill, pow_d};
+use crate::engine::{PairGeometry, kernel_side, par_fill, pow_d};
 use crate::error::HydroError;
 use crate::formulation::{Derivatives, DtVote, Formulation, HydroSystem, Thermo, owen_weight};
 use crate::material::{DensityUpdate, evaluate_eos};
@@ -190,20 +190,6 @@ struct PairTerms<const D: usize> {
 }
 
 /// Kernel factors of one side k of a pair: (w(q_k)/h_k^D, w'(q_k), g_k) with q_k = r/h_k and
-/// ∇W_k = g_k r_ij, g_k = w'(q_k)/(h_k^{D+1} r). A function of (r, 1/r, 1/h_k) only, so both
-/// particles of a pair compute bitwise the same values for each side.
-#[inline(always)]
-fn kernel_side<const D: usize, K: Kernel<D>>(
-    kernel: &K,
-    r: f64,
-    inv_r: f64,
-    inv_h: f64,
-) -> (f64, f64, f64) {
-    let (w, dw) = kernel.w_dw(r * inv_h);
-    let norm = pow_d::<D>(inv_h);
-    (w * norm, dw, dw * (norm * inv_h) * inv_r)
-}
-
 /// Visit the neighbours j of i within the pair support with (j, r_ij, |r_ij|²), in row order
 /// ([`PairGeometry::for_each_near`]).
 #[inline(always)]

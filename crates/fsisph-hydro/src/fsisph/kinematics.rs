@@ -21,7 +21,8 @@ pub(crate) struct KinAcc<const D: usize> {
     pub n_nb: usize,
     pub moment: f64,
     pub max_q: f64,
-    pub max_vij: f64,
+    /// max |v_ij|² (the square root is taken once, in [`finish_kinematics`]).
+    pub max_vij2: f64,
 }
 
 impl<const D: usize> Default for KinAcc<D> {
@@ -32,7 +33,7 @@ impl<const D: usize> Default for KinAcc<D> {
             n_nb: 0,
             moment: 0.0,
             max_q: 0.0,
-            max_vij: 0.0,
+            max_vij2: 0.0,
         }
     }
 }
@@ -40,7 +41,8 @@ impl<const D: usize> Default for KinAcc<D> {
 impl<const D: usize> KinAcc<D> {
     /// General form: A −= w δv ⊗ ∇W_i, M −= w r_ij ⊗ ∇W_i, plus the ideal-h moment and the
     /// time-step diagnostics. `vol_ratio` overrides the volume ratio V_j/V_i = m_jρ_i/(m_iρ_j)
-    /// that weights other-material neighbours in the moment.
+    /// that weights other-material neighbours in the moment; `vij2` is |v_ij|² (for the
+    /// time-step diagnostic).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     pub fn add_weighted(
@@ -51,7 +53,7 @@ impl<const D: usize> KinAcc<D> {
         w: f64,
         dv: &Vector<D>,
         q_i: f64,
-        vij: f64,
+        vij2: f64,
         vol_ratio: Option<f64>,
     ) {
         let part = sys.particles;
@@ -70,7 +72,7 @@ impl<const D: usize> KinAcc<D> {
         };
         self.moment += f * p.dwdq_i.abs();
         self.max_q = self.max_q.max(q_i);
-        self.max_vij = self.max_vij.max(vij);
+        self.max_vij2 = self.max_vij2.max(vij2);
     }
 }
 
@@ -112,7 +114,8 @@ pub(crate) fn finish_kinematics<const D: usize>(
     });
     for (i, a) in accs.iter().enumerate() {
         out.max_q[i] = a.max_q;
-        out.max_vij[i] = a.max_vij;
+        // sqrt is monotonic and correctly rounded: sqrt(max) = max(sqrt), bitwise.
+        out.max_vij[i] = a.max_vij2.sqrt();
         out.dxdt[i] = vel[i];
     }
 }

@@ -82,6 +82,8 @@ pub struct Fsisph<const D: usize, K, Q> {
     interface_pairs: AtomicUsize,
     /// The evaluation's per-pair compatible-energy pieces ([`FsisphConfig::pair_cache`]).
     cache: PairCache,
+    /// 1/h per particle for the evaluation's pair loops (scratch, not state).
+    inv_h: Vec<f64>,
 }
 
 /// A pair's accelerations, interface velocities, diffusion and consistent work of i.
@@ -170,6 +172,7 @@ where
             dt_hint: AtomicU64::new(0f64.to_bits()),
             interface_pairs: AtomicUsize::new(0),
             cache: PairCache::default(),
+            inv_h: Vec::new(),
         })
     }
 
@@ -260,6 +263,8 @@ where
         } else {
             d0
         };
+        // van Leer of x_k = 2 d_k/d0: VL(x) = 4x/(1 + x)² (≤ 1) for x > 0, else 0; 1/d0 once.
+        let t = 1.0 / d0s;
         let lim = |x: f64| {
             if x > 0.0 {
                 (4.0 * x / ((1.0 + x) * (1.0 + x))).min(1.0)
@@ -267,7 +272,7 @@ where
                 0.0
             }
         };
-        let phi = 0.5 * (lim(2.0 * di / d0s) + lim(2.0 * dj / d0s));
+        let phi = 0.5 * (lim(2.0 * di * t) + lim(2.0 * dj * t));
         (yi - phi * di, yj + phi * dj)
     }
 
@@ -376,7 +381,7 @@ where
         let mut si = self.side(sys, thermo, i, same);
         let mut sj = self.side(sys, thermo, j, same);
         if !same && self.config.interface_stress == InterfaceStress::Averaged {
-            let r_hat = p.r_ij / p.r;
+            let r_hat = p.r_ij * p.inv_r;
             let pair = self.stress_pair(sys, i, j, &r_hat);
             let ni = self.normal_or(i, &r_hat);
             let nj = self.normal_or(j, &r_hat);
@@ -468,7 +473,7 @@ where
             let m = (vi + vj) * 0.5;
             return (m, m);
         }
-        let r_hat = p.r_ij / p.r;
+        let r_hat = p.r_ij * p.inv_r;
         let recon = if self.need_grad_p() {
             self.reconstruct(&thermo.pressure, i, j, &p.r_ij)
         } else {
@@ -601,7 +606,9 @@ where
         let j = p.j;
         let cb = 0.5 * (thermo.sound_speed[i] + thermo.sound_speed[j]);
         let c = if self.config.diffusion_approach_limit {
-            (cb + (vl[i] - vl[j]).dot(&p.r_ij) / p.r).min(cb).max(0.0)
+            (cb + (vl[i] - vl[j]).dot(&p.r_ij) * p.inv_r)
+                .min(cb)
+                .max(0.0)
         } else {
             cb
         };
@@ -757,7 +764,8 @@ where
         if out.len() != n_real {
             *out = Derivatives::zeros(n_real);
         }
-        let geo = PairGeometry::of(sys, &self.kernel);
+        crate::engine::fill_inv_h(sys.particles.h(), &mut self.inv_h);
+        let geo = PairGeometry::of(sys, &self.kernel).with_inv_h(&self.inv_h);
         let part = sys.particles;
         let (mass, rho, vel, h, mat) = (
             part.mass(),
@@ -825,8 +833,16 @@ where
                         / (rho[j] * (p.r * p.r + DIFF_EPS2 * hb * hb));
                 }
                 let v_ij = vel[i] - vel[j];
-                acc.kin
-                    .add_weighted(sys, i, p, vol_j, &(dvi * 2.0), pa.q_i, v_ij.norm(), None);
+                acc.kin.add_weighted(
+                    sys,
+                    i,
+                    p,
+                    vol_j,
+                    &(dvi * 2.0),
+                    pa.q_i,
+                    v_ij.norm_squared(),
+                    None,
+                );
                 if strength && pa.same {
                     acc.a_loc -= (v_ij * p.grad_i.transpose()) * vol_j;
                     acc.m_loc -= (p.r_ij * p.grad_i.transpose()) * vol_j;
