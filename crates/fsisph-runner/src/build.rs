@@ -16,7 +16,7 @@ use sph_io::scene::{
     Weighting,
 };
 use sph_kernels::{Kernel, KernelKind};
-use sph_neighbors::{CellList, Domain};
+use sph_neighbors::{AutoSearch, Domain};
 use sph_problems::{
     AaBox, Ball, Region, cubic_lattice, cubic_lattice_spacing, hexagonal_lattice,
     mass_matched_spacing, select,
@@ -24,7 +24,7 @@ use sph_problems::{
 use std::sync::Arc;
 
 /// The simulation type the runner drives in dimension `D`.
-pub type Sim<const D: usize> = Simulation<D, DynFormulation<D>, CellList>;
+pub type Sim<const D: usize> = Simulation<D, DynFormulation<D>, AutoSearch>;
 
 fn vec_d<const D: usize>(v: &[f64]) -> Vector<D> {
     Vector::<D>::from_column_slice(v)
@@ -396,7 +396,7 @@ where
         materials,
         domain,
         formulation,
-        CellList::default(),
+        AutoSearch::default(),
         integrator_config(scene),
     )
     .map_err(|e| RunError::Setup {

@@ -68,6 +68,7 @@
 // grid size, periodic flag); iterator zips over all of them would obscure the geometry.
 #![allow(clippy::needless_range_loop)]
 
+mod auto;
 mod cell_list;
 pub mod cloud;
 mod domain;
@@ -77,6 +78,7 @@ mod list;
 mod morton;
 mod verlet;
 
+pub use auto::AutoSearch;
 pub use cell_list::CellList;
 pub use domain::Domain;
 pub use error::NeighborError;

@@ -9,7 +9,7 @@ mod common;
 use common::{Case, brute_force, case, sorted_rows};
 use proptest::prelude::*;
 use sph_core::{Dim, Dimension};
-use sph_neighbors::{CellList, FillStrategy, KdTree, NeighborList, NeighborSearch};
+use sph_neighbors::{AutoSearch, CellList, FillStrategy, KdTree, NeighborList, NeighborSearch};
 
 fn check_against_brute<const D: usize, S: NeighborSearch<D>>(
     s: &S,
@@ -57,7 +57,11 @@ where
     // The tree's rows are documented as ascending: sorting must not change them.
     let before = tree.clone();
     tree.sort_rows();
-    prop_assert_eq!(before, tree);
+    prop_assert_eq!(&before, &tree);
+    // The auto search returns the very same table whichever search it picks (the cases mix
+    // uniform radii and radii spread 100×, so both branches run).
+    let auto = check_against_brute(&AutoSearch::default(), c)?;
+    prop_assert_eq!(&auto, &cells);
     Ok(())
 }
 
