@@ -11,7 +11,8 @@ use sph_neighbors::{AutoSearch, CellList, Domain, KdTree, NeighborSearch};
 
 /// Periodic unit square at spacing 1/n, except the patch [0.2, 0.7)² where only every 6th
 /// particle along each axis is kept, with 36× the mass and 6× the h (the same density), so
-/// that h spreads above the auto search's tree threshold (h_max/h_median)² ≥ 16.
+/// that the cells sized by the largest h hold far more candidates than pairs: the auto search
+/// takes the k-d tree.
 fn particles(n: usize) -> Particles<2> {
     let dx = 1.0 / n as f64;
     let mut p = Particles::<2>::new();
@@ -40,8 +41,12 @@ fn particles(n: usize) -> Particles<2> {
     p
 }
 
+fn domain() -> Domain<2> {
+    Domain::periodic(Vector::<2>::new(0.0, 0.0), Vector::<2>::new(1.0, 1.0))
+}
+
 fn run<S: NeighborSearch<2>>(search: S, steps: usize) -> (Vec<u64>, Vec<f64>) {
-    let domain = Domain::periodic(Vector::<2>::new(0.0, 0.0), Vector::<2>::new(1.0, 1.0));
+    let domain = domain();
     let mut sim = Simulation::new(
         particles(64),
         common::gas(5.0 / 3.0),
@@ -76,7 +81,8 @@ fn the_search_changes_the_cost_not_the_result() {
         sorted[sorted.len() - 1] / sorted[sorted.len() / 2]
     );
     // The scene is what it claims: the auto search takes the tree for these radii.
-    assert!(AutoSearch::default().uses_tree::<2>(&h0));
+    let p0 = particles(64);
+    assert!(AutoSearch::default().uses_tree(p0.pos(), &h0, &domain()));
     let h_max = h0.iter().copied().fold(0.0, f64::max);
     let h_min = h0.iter().copied().fold(f64::INFINITY, f64::min);
     assert!(h_max / h_min > 4.0, "h spread {}", h_max / h_min);

@@ -1,7 +1,7 @@
 //! Timing of full neighbour-table builds, printed as a table (for docs/performance.md).
 //!
 //! `cargo run --release -p sph-neighbors --example neighbor_timing -- D N DIST SEARCH [REPS] [FILL]`
-//! with D ∈ {2, 3}, DIST ∈ {uniform, clustered}, SEARCH ∈ {cell, tree}, FILL ∈ {buffered,
+//! with D ∈ {2, 3}, DIST ∈ {uniform, clustered}, SEARCH ∈ {cell, tree, auto}, FILL ∈ {buffered,
 //! twopass}. Thread count from RAYON_NUM_THREADS. Uniform clouds live in a periodic unit box,
 //! clustered ones in an open box; both are Morton-sorted first (cell-ordered memory). Prints
 //! the best and median build time over REPS builds, the best CPU time of a build (all threads,
@@ -12,7 +12,8 @@
 use sph_core::{Dim, Dimension, Vector};
 use sph_neighbors::cloud::{clustered, uniform};
 use sph_neighbors::{
-    CellList, Domain, FillStrategy, KdTree, NeighborList, NeighborSearch, morton_order, permute,
+    AutoSearch, CellList, Domain, FillStrategy, KdTree, NeighborList, NeighborSearch, morton_order,
+    permute,
 };
 use std::time::Instant;
 
@@ -65,6 +66,27 @@ where
     let radii = permute(&radii, &perm);
     let s: Box<dyn NeighborSearch<D>> = match search {
         "tree" => Box::new(KdTree { fill }),
+        "auto" => {
+            let a = AutoSearch {
+                cell: CellList { fill },
+                tree: KdTree { fill },
+                ..AutoSearch::default()
+            };
+            let _ = a.estimate(&pos, &radii, &domain);
+            let t = Instant::now();
+            let (c, p) = a.estimate(&pos, &radii, &domain).expect("valid cloud");
+            let pick = if a.uses_tree(&pos, &radii, &domain) {
+                "tree"
+            } else {
+                "cell list"
+            };
+            eprintln!(
+                "auto: candidates/pairs {:.2} (estimate {:.4} s) -> {pick}",
+                c / p,
+                t.elapsed().as_secs_f64()
+            );
+            Box::new(a)
+        }
         _ => Box::new(CellList { fill }),
     };
     let mut times = Vec::new();

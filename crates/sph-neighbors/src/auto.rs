@@ -5,19 +5,22 @@
 use crate::{CellList, Domain, KdTree, NeighborError, NeighborList, NeighborSearch};
 use sph_core::{Dim, Dimension, Vector};
 
-/// Cell list or k-d tree, chosen per build from the spread of the radii.
+/// Cell list or k-d tree, chosen per build from the cost each would have.
 ///
 /// Both searches return the same table (the exact symmetric pair set, rows ascending;
 /// property-tested against brute force and against each other), so the choice changes the
 /// cost only, never a result: a simulation gives the same bits whichever is used.
 ///
-/// **Cost model.** A cell list sizes its cells by the largest radius R_max, so every particle
-/// tests about (3 R_max)^D / V(R_i) candidates per neighbour; with a few particles at a
-/// large R (e.g. stripped gas whose h grew to its cap) the whole table pays for them. The
-/// k-d tree's cost follows each particle's own radius, at about 3–4× the cell list's cost per
-/// pair on uniform clouds (docs/performance.md: 1e6 particles, 2-D 2.57 s vs 0.61 s, 3-D
-/// 4.99 s vs 1.51 s). The tree is used when (R_max / R_median)^D ≥ `tree_above`
-/// (default 16, i.e. a radius spread of 4× in 2-D, 2.5× in 3-D).
+/// **Cost model.** A cell list sizes its cells by the largest radius R_max and tests every
+/// particle of the (2k + 1)^D stencil around each particle's cell; a k-d tree's cost follows
+/// the pairs themselves. Before each build the grid is binned (no distance tests) and, over a
+/// fixed sample of particles, the stencil candidates C and the expected pairs P (own cell's
+/// number density × own ball volume) are summed. The tree is used when C > F_D · P: on
+/// uniform clouds C/P is 1.25 (1-D), 2.9 (2-D), 6.5 (3-D), and the tree costs 3–5× the cell
+/// list (docs/performance.md: 1e5–1e6 particles, 2-D 4.2–4.7×, 3-D 2.4–3.3×), so the
+/// break-even is near C/P = 12 in 2-D and 16–21 in 3-D; F_D = 6, 12, 16 for D = 1, 2, 3
+/// (`tree_factor` overrides it). A few particles with a large R (stripped gas whose h grew
+/// to its cap) or dense clusters inside cells sized for the sparse gas push C/P far above.
 ///
 /// ```
 /// use sph_core::Vector;
@@ -28,45 +31,72 @@ use sph_core::{Dim, Dimension, Vector};
 ///     .collect();
 /// let mut radii = vec![1.5; 400];
 /// let auto = AutoSearch::default();
-/// assert!(!auto.uses_tree::<2>(&radii));
-/// radii[7] = 12.0; // one particle with 8× the radius: the tree is cheaper
-/// assert!(auto.uses_tree::<2>(&radii));
-/// let a = auto.build(&pos, &radii, &Domain::open()).unwrap();
-/// let c = CellList::default().build(&pos, &radii, &Domain::open()).unwrap();
+/// let open = Domain::open();
+/// assert!(!auto.uses_tree(&pos, &radii, &open));
+/// radii[7] = 12.0; // one particle with 8× the radius: the cells would be 8× wider
+/// assert!(auto.uses_tree(&pos, &radii, &open));
+/// let a = auto.build(&pos, &radii, &open).unwrap();
+/// let c = CellList::default().build(&pos, &radii, &open).unwrap();
 /// assert_eq!(a, c);
 /// ```
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct AutoSearch {
     /// The cell list used for nearly uniform radii.
     pub cell: CellList,
-    /// The tree used for widely spread radii.
+    /// The tree used for widely spread radii or strongly clustered clouds.
     pub tree: KdTree,
-    /// Use the tree when (R_max / R_median)^D is at least this.
-    pub tree_above: f64,
+    /// F: use the tree when the estimated candidates exceed F × the estimated pairs; `None`
+    /// for the measured defaults (6, 12, 16 in 1, 2, 3-D).
+    pub tree_factor: Option<f64>,
 }
 
-impl Default for AutoSearch {
-    fn default() -> Self {
-        Self {
-            cell: CellList::default(),
-            tree: KdTree::default(),
-            tree_above: 16.0,
-        }
-    }
-}
+/// Particles sampled by the cost estimate (every ⌈N/SAMPLE⌉-th): enough for a ratio stable
+/// to a few per cent, at ~1 % of a build (the binning pass over all particles dominates).
+const SAMPLE: usize = 4096;
 
 impl AutoSearch {
-    /// Whether a build with these radii would use the k-d tree. Non-finite or non-positive
-    /// radii select the cell list, whose validation then reports them.
-    pub fn uses_tree<const D: usize>(&self, radii: &[f64]) -> bool {
-        if radii.len() < 2 || radii.iter().any(|r| !r.is_finite() || *r <= 0.0) {
+    /// The estimated (candidates, pairs) of a cell-list build on this input, over a fixed
+    /// sample of particles; `None` for invalid input.
+    pub fn estimate<const D: usize>(
+        &self,
+        pos: &[Vector<D>],
+        radii: &[f64],
+        domain: &Domain<D>,
+    ) -> Option<(f64, f64)>
+    where
+        Dim<D>: Dimension<D>,
+    {
+        crate::cell_list::work_estimate(pos, radii, domain, pos.len().div_ceil(SAMPLE))
+    }
+
+    /// Whether a build on this input would use the k-d tree. Invalid input selects the cell
+    /// list, whose validation then reports it.
+    pub fn uses_tree<const D: usize>(
+        &self,
+        pos: &[Vector<D>],
+        radii: &[f64],
+        domain: &Domain<D>,
+    ) -> bool
+    where
+        Dim<D>: Dimension<D>,
+    {
+        // Nearly equal radii keep C/P within 1.25^D of the uniform-cloud ratio (≤ 12 in 3-D,
+        // 4.3 in 2-D), below every default F: skip the estimate (one min/max pass instead).
+        let (lo, hi) = radii.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &r| {
+            (lo.min(r), hi.max(r))
+        });
+        if self.tree_factor.is_none() && lo > 0.0 && hi <= 1.25 * lo {
             return false;
         }
-        let r_max = radii.iter().copied().fold(0.0, f64::max);
-        let mut copy = radii.to_vec();
-        let mid = copy.len() / 2;
-        let (_, median, _) = copy.select_nth_unstable_by(mid, f64::total_cmp);
-        (r_max / *median).powi(D as i32) >= self.tree_above
+        let f = self.tree_factor.unwrap_or(match D {
+            1 => 6.0,
+            2 => 12.0,
+            _ => 16.0,
+        });
+        match self.estimate(pos, radii, domain) {
+            Some((cand, pairs)) => cand > f * pairs,
+            None => false,
+        }
     }
 }
 
@@ -81,7 +111,7 @@ where
         domain: &Domain<D>,
         out: &mut NeighborList,
     ) -> Result<(), NeighborError> {
-        if self.uses_tree::<D>(radii) {
+        if self.uses_tree(pos, radii, domain) {
             self.tree.build_into(pos, radii, domain, out)
         } else {
             self.cell.build_into(pos, radii, domain, out)

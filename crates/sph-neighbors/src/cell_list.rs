@@ -609,3 +609,69 @@ where
         "cell list"
     }
 }
+
+/// What a cell-list build would cost against what the table holds, estimated from the grid
+/// alone (no distance tests): `(candidates, pairs)`, summed over every `stride`-th particle
+/// (a fixed sample, so the result is a function of the input only). Candidates are the
+/// particles in each sampled particle's stencil; pairs are its expected gather neighbours,
+/// the number density of its own cell times the volume of its ball. `None` when the input is
+/// invalid (the search then reports it).
+pub(crate) fn work_estimate<const D: usize>(
+    pos: &[Vector<D>],
+    radii: &[f64],
+    domain: &Domain<D>,
+    stride: usize,
+) -> Option<(f64, f64)>
+where
+    Dim<D>: Dimension<D>,
+{
+    if pos.is_empty() || domain.validate(pos, Some((radii, 0.0))).is_err() {
+        return None;
+    }
+    let r_max = radii.iter().copied().fold(0.0, f64::max);
+    let grid = Grid::new(pos, r_max, domain);
+    let mut start = vec![0usize; grid.ncells() + 1];
+    for p in pos {
+        start[grid.linear(&grid.coords(p)) + 1] += 1;
+    }
+    for k in 1..start.len() {
+        start[k] += start[k - 1];
+    }
+    let cell_volume: f64 = grid.w.iter().product();
+    let ball = match D {
+        1 => 2.0,
+        2 => std::f64::consts::PI,
+        3 => 4.0 * std::f64::consts::PI / 3.0,
+        _ => std::f64::consts::PI.powf(D as f64 / 2.0) / gamma_half_plus_one(D),
+    };
+    let mut st = Vec::new();
+    let (mut cand, mut pairs) = (0.0, 0.0);
+    for i in (0..pos.len()).step_by(stride.max(1)) {
+        let c = grid.coords(&pos[i]);
+        stencil(&grid, &c, &mut st);
+        cand += st
+            .iter()
+            .map(|s| (start[s.cell_end] - start[s.cell]) as f64)
+            .sum::<f64>();
+        let home = grid.linear(&c);
+        let n_home = (start[home + 1] - start[home]) as f64;
+        pairs += n_home / cell_volume * ball * radii[i].powi(D as i32);
+    }
+    Some((cand, pairs))
+}
+
+/// Γ(D/2 + 1) for the unit-ball volume beyond 3-D (unused by the shipped dimensions).
+fn gamma_half_plus_one(d: usize) -> f64 {
+    // Γ(n/2 + 1) by the recurrence from Γ(1) = 1 and Γ(3/2) = √π/2.
+    let mut g = if d % 2 == 0 {
+        1.0
+    } else {
+        std::f64::consts::PI.sqrt() / 2.0
+    };
+    let mut x = if d % 2 == 0 { 1.0 } else { 1.5 };
+    while x < d as f64 / 2.0 + 1.0 - 1e-9 {
+        g *= x;
+        x += 1.0;
+    }
+    g
+}
