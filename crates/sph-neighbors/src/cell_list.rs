@@ -642,7 +642,8 @@ where
         1 => 2.0,
         2 => std::f64::consts::PI,
         3 => 4.0 * std::f64::consts::PI / 3.0,
-        _ => std::f64::consts::PI.powf(D as f64 / 2.0) / gamma_half_plus_one(D),
+        // Only D ≤ 3 has a `Dimension`; the enclosing cube keeps the estimate an upper bound.
+        _ => 2f64.powi(D as i32),
     };
     let mut st = Vec::new();
     let (mut cand, mut pairs) = (0.0, 0.0);
@@ -658,20 +659,4 @@ where
         pairs += n_home / cell_volume * ball * radii[i].powi(D as i32);
     }
     Some((cand, pairs))
-}
-
-/// Γ(D/2 + 1) for the unit-ball volume beyond 3-D (unused by the shipped dimensions).
-fn gamma_half_plus_one(d: usize) -> f64 {
-    // Γ(n/2 + 1) by the recurrence from Γ(1) = 1 and Γ(3/2) = √π/2.
-    let mut g = if d % 2 == 0 {
-        1.0
-    } else {
-        std::f64::consts::PI.sqrt() / 2.0
-    };
-    let mut x = if d % 2 == 0 { 1.0 } else { 1.5 };
-    while x < d as f64 / 2.0 + 1.0 - 1e-9 {
-        g *= x;
-        x += 1.0;
-    }
-    g
 }
