@@ -15,12 +15,14 @@ use sph_core::{Dim, Dimension, Vector};
 /// particle of the (2k + 1)^D stencil around each particle's cell; a k-d tree's cost follows
 /// the pairs themselves. Before each build the grid is binned (no distance tests) and, over a
 /// fixed sample of particles, the stencil candidates C and the expected pairs P (own cell's
-/// number density × own ball volume) are summed. The tree is used when C > F_D · P: on
-/// uniform clouds C/P is 1.25 (1-D), 2.9 (2-D), 6.5 (3-D), and the tree costs 3–5× the cell
-/// list (docs/performance.md: 1e5–1e6 particles, 2-D 4.2–4.7×, 3-D 2.4–3.3×), so the
-/// break-even is near C/P = 12 in 2-D and 16–21 in 3-D; F_D = 6, 12, 16 for D = 1, 2, 3
-/// (`tree_factor` overrides it). A few particles with a large R (stripped gas whose h grew
-/// to its cap) or dense clusters inside cells sized for the sparse gas push C/P far above.
+/// number density × own ball volume) are summed. The tree is used when C > F_D · P.
+/// F_D is the break-even t_tree-pair / t_cell-candidate, measured with `neighbor_timing` at
+/// 1e5 particles, 1 thread (docs/performance.md): 8.6 (2-D uniform, C/P 2.7) to 25.7 (2-D
+/// clustered, C/P 16.7, where the cell list is still 1.5× faster), 19.5 (3-D uniform, C/P 6.2)
+/// to 42 (3-D clustered, C/P 71, where the tree is 1.7× faster). F_D = 8, 20, 30 for
+/// D = 1, 2, 3 (1-D not measured; `tree_factor` overrides). A few particles with a large R
+/// (stripped gas whose h grew to its cap: C/P 265 on the blob with classic SPH) or dense
+/// clusters inside cells sized for the sparse gas push C/P far above.
 ///
 /// ```
 /// use sph_core::Vector;
@@ -46,7 +48,7 @@ pub struct AutoSearch {
     /// The tree used for widely spread radii or strongly clustered clouds.
     pub tree: KdTree,
     /// F: use the tree when the estimated candidates exceed F × the estimated pairs; `None`
-    /// for the measured defaults (6, 12, 16 in 1, 2, 3-D).
+    /// for the measured defaults (8, 20, 30 in 1, 2, 3-D).
     pub tree_factor: Option<f64>,
 }
 
@@ -81,7 +83,8 @@ impl AutoSearch {
         Dim<D>: Dimension<D>,
     {
         // Nearly equal radii keep C/P within 1.25^D of the uniform-cloud ratio (≤ 12 in 3-D,
-        // 4.3 in 2-D), below every default F: skip the estimate (one min/max pass instead).
+        // 4.3 in 2-D, 1.5 in 1-D), below every default F: skip the estimate (one min/max
+        // pass instead).
         let (lo, hi) = radii.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &r| {
             (lo.min(r), hi.max(r))
         });
@@ -89,9 +92,9 @@ impl AutoSearch {
             return false;
         }
         let f = self.tree_factor.unwrap_or(match D {
-            1 => 6.0,
-            2 => 12.0,
-            _ => 16.0,
+            1 => 8.0,
+            2 => 20.0,
+            _ => 30.0,
         });
         match self.estimate(pos, radii, domain) {
             Some((cand, pairs)) => cand > f * pairs,
