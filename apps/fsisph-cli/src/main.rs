@@ -5,7 +5,7 @@
 //! ```text
 //! fsisph run SCENE.toml [--out DIR] [--formulation sph|psph|fsisph] [--set key=value ...] [--threads N]
 //! fsisph resume CHECKPOINT [--out DIR] [--threads N]
-//! fsisph render SNAPSHOT --field rho [--out PNG]
+//! fsisph render SNAPSHOT --field rho [--scene SCENE.toml] [--out PNG]
 //! fsisph scenes
 //! ```
 //!
@@ -76,8 +76,12 @@ enum Command {
     },
     /// Render a field of a CSV state (final.csv, a CSV snapshot) or of a checkpoint to PNG.
     Render {
-        /// The CSV or checkpoint file.
+        /// The state: a CSV (final.csv), a VTU snapshot or a checkpoint.
         snapshot: PathBuf,
+        /// The scene that made a CSV or VTU state, for its box (periodic images) and kernel
+        /// (a checkpoint carries its own).
+        #[arg(long)]
+        scene: Option<PathBuf>,
         /// Field: rho, p, u, v, cs, h, mass.
         #[arg(long, default_value = "rho")]
         field: String,
@@ -220,6 +224,7 @@ fn main() -> ExitCode {
             }
             Command::Render {
                 snapshot,
+                scene,
                 field,
                 out,
             } => {
@@ -229,7 +234,7 @@ fn main() -> ExitCode {
                         .map_or("state".into(), |s| s.to_string_lossy().into_owned());
                     snapshot.with_file_name(format!("{stem}_{field}.png"))
                 });
-                render_file(&snapshot, &field, &out)?;
+                render_file(&snapshot, &field, &out, scene.as_deref())?;
                 println!("wrote {}", out.display());
             }
             Command::Scenes => {

@@ -87,7 +87,8 @@ pub use error::RunError;
 pub use exact::{Computed, Exact, ExactState, curve, l1_errors};
 pub use formulation::{DynFormulation, build_formulation, viscosity};
 pub use output::{
-    DomainBox, StateColumns, read_state_csv, render_state, write_state_csv, write_vtu_snapshot,
+    DomainBox, StateColumns, read_state_csv, read_state_vtu, render_state, snapshot_time,
+    write_state_csv, write_vtu_snapshot,
 };
 pub use progress::{log_lines, progress_line};
 pub use run::{

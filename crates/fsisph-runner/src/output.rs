@@ -148,6 +148,65 @@ pub fn read_state_csv(path: &Path) -> Result<StateColumns, RunError> {
     Ok(StateColumns { dim, pos, fields })
 }
 
+/// Read a `.vtu` snapshot (as written by a run's `[output] formats = ["vtu"]`) into the
+/// columns of [`read_state_csv`]: `rho`, `P`, `u`, `cs`, `h`, `mass`, `id`, `material` and
+/// `vx[, vy, vz]`. The dimension is the one the points span (`sph_io::VtuData::dimension`).
+pub fn read_state_vtu(path: &Path) -> Result<StateColumns, RunError> {
+    let bad = |message: String| RunError::BadFile {
+        path: path.to_path_buf(),
+        message,
+    };
+    let v = sph_io::read_vtu(path).map_err(|e| bad(e.to_string()))?;
+    let dim = v.dimension();
+    let mut fields = BTreeMap::new();
+    for (vtu, col) in [
+        ("rho", "rho"),
+        ("pressure", "P"),
+        ("u", "u"),
+        ("sound_speed", "cs"),
+        ("h", "h"),
+        ("mass", "mass"),
+        ("id", "id"),
+        ("material", "material"),
+    ] {
+        match v.array(vtu) {
+            Some((1, data)) => {
+                fields.insert(col.to_string(), data.to_vec());
+            }
+            Some((c, _)) => {
+                return Err(bad(format!("array `{vtu}` has {c} components, expected 1")));
+            }
+            None if matches!(vtu, "rho" | "h" | "mass") => {
+                return Err(bad(format!("no `{vtu}` array (needed to render)")));
+            }
+            None => {}
+        }
+    }
+    if let Some((3, vel)) = v.array("velocity") {
+        for (a, name) in ["vx", "vy", "vz"].iter().enumerate().take(dim) {
+            fields.insert((*name).into(), vel.chunks_exact(3).map(|c| c[a]).collect());
+        }
+    }
+    Ok(StateColumns {
+        dim,
+        pos: v.points.iter().map(|p| p[..dim].to_vec()).collect(),
+        fields,
+    })
+}
+
+/// The simulated time of a snapshot file from the `.pvd` collection beside it (`None` if
+/// there is none or it does not list the file).
+pub fn snapshot_time(path: &Path) -> Option<f64> {
+    let dir = path.parent()?;
+    let name = path.file_name()?.to_string_lossy().into_owned();
+    let pvd = std::fs::read_dir(dir)
+        .ok()?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .find(|p| p.extension().is_some_and(|e| e == "pvd"))?;
+    let c = sph_io::PvdCollection::open(pvd).ok()?;
+    c.entries().iter().find(|e| e.file == name).map(|e| e.time)
+}
+
 /// The simulation box of a run, any dimension: where maps are drawn and which axes wrap.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DomainBox {

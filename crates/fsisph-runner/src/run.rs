@@ -639,19 +639,41 @@ where
 }
 
 /// Render `field` of a CSV state (`final.csv`, a CSV snapshot) or a checkpoint to `out`.
-pub fn render_file(input: &Path, field: &str, out: &Path) -> Result<(), RunError> {
-    let is_csv = input
+pub fn render_file(
+    input: &Path,
+    field: &str,
+    out: &Path,
+    scene: Option<&Path>,
+) -> Result<(), RunError> {
+    let ext = input
         .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
-    // A CSV state does not know its box (drawn over the particles' extent, no wrap); a
-    // checkpoint carries its scene, hence its box.
-    let (state, kernel, title, domain) = if is_csv {
-        (
-            crate::output::read_state_csv(input)?,
-            KernelKind::default(),
-            input.display().to_string(),
-            None,
-        )
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
+    // A CSV or VTU state does not know its box or kernel: drawn over the particles' extent
+    // with no wrap and the default kernel, unless `scene` names the scene that made it. A
+    // checkpoint carries its scene.
+    let (state, kernel, title, domain) = if ext == "csv" || ext == "vtu" {
+        let state = if ext == "csv" {
+            crate::output::read_state_csv(input)?
+        } else {
+            crate::output::read_state_vtu(input)?
+        };
+        let (kernel, domain) = match scene {
+            Some(path) => {
+                let sc = Scene::load(path, Vec::new())?;
+                let file = path.display().to_string();
+                (sc.kernel.kind, crate::build::scene_domain(&sc, &file)?)
+            }
+            None => (KernelKind::default(), None),
+        };
+        let when = crate::output::snapshot_time(input)
+            .map(|t| format!(" (t = {t:.5e})"))
+            .unwrap_or_default();
+        let name = input.file_name().map_or_else(
+            || input.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        );
+        (state, kernel, format!("{name}{when}"), domain)
     } else {
         let ck = AnyCheckpoint::read(input)?;
         let scene = ck.source().parse()?;
@@ -668,6 +690,16 @@ pub fn render_file(input: &Path, field: &str, out: &Path) -> Result<(), RunError
             crate::build::scene_domain(&scene, &file)?,
         )
     };
+    if let Some(d) = domain.as_ref().filter(|d| d.lo.len() != state.dim) {
+        return Err(RunError::BadFile {
+            path: input.to_path_buf(),
+            message: format!(
+                "the state is {}-D but the scene is {}-D",
+                state.dim,
+                d.lo.len()
+            ),
+        });
+    }
     render_state(
         &state,
         field,

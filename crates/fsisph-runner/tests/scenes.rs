@@ -338,3 +338,62 @@ fn scene_domains_come_from_the_setup_or_the_domain() {
     );
     assert!(domain("noh-planar.toml", vec![]).is_none());
 }
+
+#[test]
+fn vtu_snapshots_read_back_and_render_with_their_scene() {
+    // A 2-D periodic run whose last snapshot is at the end time: the VTU read back must hold
+    // the final.csv state (both written from the same particles; CSV in shortest round-trip
+    // decimal, VTU in raw f64), and render with the scene's box.
+    let kh = scene("kh-sharp.toml");
+    let sets = [
+        "setup.n=16",
+        "scene.end_time=0.02",
+        "output.snapshot_every=0.01",
+        "output.formats=[\"vtu\"]",
+    ];
+    let src = SceneSource::read(&kh, sets.iter().map(|s| s.to_string()).collect()).unwrap();
+    let out = std::env::temp_dir().join(format!("fsisph-runner-vtu-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    run(
+        &src,
+        RunOptions {
+            out_dir: Some(out.clone()),
+            threads: Some(1),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let snaps = out.join("snapshots");
+    let mut vtus: Vec<PathBuf> = std::fs::read_dir(&snaps)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "vtu"))
+        .collect();
+    vtus.sort();
+    let last = vtus.last().expect("snapshots written").clone();
+    let t = fsisph_runner::snapshot_time(&last).expect("listed in the .pvd");
+    assert!((t - 0.02).abs() < 1e-12, "last snapshot at t = {t}");
+    let v = fsisph_runner::read_state_vtu(&last).unwrap();
+    let c = fsisph_runner::read_state_csv(&out.join("final.csv")).unwrap();
+    assert_eq!(v.dim, 2);
+    assert_eq!(v.pos, c.pos);
+    for col in [
+        "rho", "P", "u", "cs", "h", "mass", "id", "material", "vx", "vy",
+    ] {
+        assert_eq!(v.fields[col], c.fields[col], "column {col}");
+    }
+    let png = out.join("snap.png");
+    fsisph_runner::render_file(&last, "rho", &png, Some(&kh)).unwrap();
+    assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
+    // A scene of another dimension is refused, naming the file.
+    let err = fsisph_runner::render_file(&last, "rho", &png, Some(&scene("sod.toml")))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("2-D") && err.contains("1-D"), "{err}");
+    // Not a VTU: a clear error.
+    let err = fsisph_runner::render_file(&out.join("summary.json"), "rho", &png, None)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("summary.json"), "{err}");
+    std::fs::remove_dir_all(&out).unwrap();
+}

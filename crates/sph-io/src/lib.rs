@@ -96,4 +96,6 @@ pub use render::{
     render_field, render_panels, render_panels_image, with_periodic_images,
 };
 pub use summary::{RunSummary, read_summary, write_summary};
-pub use vtk::{Field, PvdCollection, PvdEntry, VTK_VERTEX, VtuSeries, write_vtu};
+pub use vtk::{
+    Field, PvdCollection, PvdEntry, VTK_VERTEX, VtuData, VtuSeries, read_vtu, write_vtu,
+};

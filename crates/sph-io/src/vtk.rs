@@ -507,6 +507,42 @@ mod tests {
     use crate::test_util::TestDir;
     use proptest::prelude::*;
 
+    #[test]
+    fn read_vtu_round_trips_what_write_vtu_wrote() {
+        let d = TestDir::new("vtu-read");
+        let pos: Vec<Vector<3>> = (0..5)
+            .map(|k| Vector::<3>::new(k as f64, -0.5 * k as f64, 1e-300 * k as f64))
+            .collect();
+        let rho: Vec<f64> = (0..5).map(|k| 1.0 + k as f64 / 3.0).collect();
+        let vel: Vec<Vector<3>> = (0..5)
+            .map(|k| Vector::<3>::new(0.1 * k as f64, f64::MIN_POSITIVE, -2.0))
+            .collect();
+        let file = d.path().join("s.vtu");
+        write_vtu(
+            &file,
+            &pos,
+            &[Field::scalar("a<b>&\"c\"", &rho), Field::vector("v", &vel)],
+        )
+        .unwrap();
+        let back = read_vtu(&file).unwrap();
+        assert_eq!(back.dimension(), 3);
+        let pts: Vec<[f64; 3]> = pos.iter().map(|p| [p.x, p.y, p.z]).collect();
+        assert_eq!(back.points, pts);
+        assert_eq!(back.array("a<b>&\"c\""), Some((1, &rho[..])));
+        let flat: Vec<f64> = vel.iter().flat_map(|v| v.iter().copied()).collect();
+        assert_eq!(back.array("v"), Some((3, &flat[..])));
+        // Truncated data and a non-VTU file are errors naming the file, not panics.
+        let bytes = std::fs::read(&file).unwrap();
+        let cut = d.path().join("cut.vtu");
+        std::fs::write(&cut, &bytes[..bytes.len() - 60]).unwrap();
+        let e = read_vtu(&cut).unwrap_err().to_string();
+        assert!(e.contains("cut.vtu") && e.contains("truncated"), "{e}");
+        let other = d.path().join("x.vtu");
+        std::fs::write(&other, b"<?xml version=\"1.0\"?><VTKFile/>").unwrap();
+        let e = read_vtu(&other).unwrap_err().to_string();
+        assert!(e.contains("x.vtu") && e.contains("AppendedData"), "{e}");
+    }
+
     /// A minimal independent reader for what `write_vtu` produces: returns the XML text,
     /// and a function to read block `offset` of the appended data as raw bytes.
     struct ParsedVtu {
@@ -720,4 +756,165 @@ mod tests {
         assert!(!d.path().join("particles_00003.vtu").exists());
         assert!(VtuSeries::new(d.path(), "a/b").is_err());
     }
+}
+
+/// The particles of a `.vtu` written by [`write_vtu`]: positions (always 3 components, padded
+/// with zeros below 3-D) and the point-data arrays in file order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VtuData {
+    /// Point coordinates.
+    pub points: Vec<[f64; 3]>,
+    /// (name, components, values) of each `Float64` point-data array, `components × n` values.
+    pub arrays: Vec<(String, usize, Vec<f64>)>,
+}
+
+impl VtuData {
+    /// The spatial dimension the points span: 3 if any z ≠ 0, else 2 if any y ≠ 0, else 1
+    /// ([`write_vtu`] pads lower dimensions with zeros; a 3-D state lying exactly in z = 0
+    /// reads as 2-D).
+    pub fn dimension(&self) -> usize {
+        if self.points.iter().any(|p| p[2] != 0.0) {
+            3
+        } else if self.points.iter().any(|p| p[1] != 0.0) {
+            2
+        } else {
+            1
+        }
+    }
+
+    /// The array called `name`, with its component count.
+    pub fn array(&self, name: &str) -> Option<(usize, &[f64])> {
+        self.arrays
+            .iter()
+            .find(|(n, _, _)| n == name)
+            .map(|(_, c, v)| (*c, v.as_slice()))
+    }
+}
+
+/// Read a `.vtu` in the layout [`write_vtu`] produces (unstructured grid, raw appended
+/// little-endian data with UInt64 block headers, `Float64` points and point data). Other
+/// layouts (inline ASCII or base64 data, compression) are refused with a [`IoError::Format`]
+/// naming the file and what was found.
+///
+/// ```
+/// use sph_core::Vector;
+/// use sph_io::{Field, read_vtu, write_vtu};
+///
+/// let dir = std::env::temp_dir().join(format!("sph_io_vtu_read_{}", std::process::id()));
+/// std::fs::create_dir_all(&dir).unwrap();
+/// let pos = vec![Vector::<2>::new(0.0, 1.0), Vector::<2>::new(2.0, 3.0)];
+/// let rho = vec![1.0, 2.0];
+/// write_vtu(dir.join("s.vtu"), &pos, &[Field::scalar("rho", &rho)]).unwrap();
+/// let back = read_vtu(dir.join("s.vtu")).unwrap();
+/// assert_eq!(back.points, vec![[0.0, 1.0, 0.0], [2.0, 3.0, 0.0]]);
+/// assert_eq!(back.dimension(), 2);
+/// assert_eq!(back.array("rho"), Some((1, &rho[..])));
+/// std::fs::remove_dir_all(&dir).unwrap();
+/// ```
+pub fn read_vtu(path: impl AsRef<Path>) -> Result<VtuData, IoError> {
+    let path = path.as_ref();
+    let bytes = std::fs::read(path).map_err(|e| IoError::io(path, e))?;
+    let bad = |reason: String| IoError::Format {
+        path: path.to_path_buf(),
+        reason,
+    };
+    const MARK: &[u8] = b"<AppendedData encoding=\"raw\">";
+    let at = bytes
+        .windows(MARK.len())
+        .position(|w| w == MARK)
+        .ok_or_else(|| bad("no raw <AppendedData> section (not written by fsisph?)".into()))?;
+    let underscore = bytes[at..]
+        .iter()
+        .position(|&b| b == b'_')
+        .ok_or_else(|| bad("no `_` marker after <AppendedData>".into()))?;
+    let data = &bytes[at + underscore + 1..];
+    let head =
+        std::str::from_utf8(&bytes[..at]).map_err(|_| bad("the XML header is not UTF-8".into()))?;
+    if !head.contains("type=\"UnstructuredGrid\"") || !head.contains("header_type=\"UInt64\"") {
+        return Err(bad(
+            "expected an UnstructuredGrid with header_type=\"UInt64\"".into(),
+        ));
+    }
+    if head.contains("compressor=") {
+        return Err(bad("compressed VTU data is not supported".into()));
+    }
+    let piece = head
+        .find("<Piece ")
+        .map(|k| &head[k..])
+        .ok_or_else(|| bad("no <Piece>".into()))?;
+    let n: usize = xml_attr(piece, "NumberOfPoints")
+        .and_then(|v| v.parse().ok())
+        .ok_or_else(|| bad("<Piece> has no valid NumberOfPoints".into()))?;
+    let block = |name: &str, offset: usize, expect: usize| -> Result<Vec<f64>, IoError> {
+        let len_at = data.get(offset..offset + 8).ok_or_else(|| {
+            bad(format!(
+                "array `{name}`: offset {offset} is past the end of the data"
+            ))
+        })?;
+        let len = u64::from_le_bytes(len_at.try_into().expect("8 bytes")) as usize;
+        if len != 8 * expect {
+            return Err(bad(format!(
+                "array `{name}`: {len} bytes, expected {} ({expect} Float64 values)",
+                8 * expect
+            )));
+        }
+        let raw = data
+            .get(offset + 8..offset + 8 + len)
+            .ok_or_else(|| bad(format!("array `{name}`: truncated")))?;
+        Ok(raw
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+            .collect())
+    };
+    // The byte ranges of the <Points> and <PointData> sections of the piece.
+    let section = |open: &str, close: &str| -> Option<std::ops::Range<usize>> {
+        let a = piece.find(open)?;
+        let b = a + piece[a..].find(close)?;
+        Some(a..b)
+    };
+    let points_at = section("<Points>", "</Points>");
+    let data_at = section("<PointData>", "</PointData>");
+    let mut points = None;
+    let mut arrays = Vec::new();
+    for (k, _) in piece.match_indices("<DataArray ") {
+        let end = piece[k..].find('>').map_or(piece.len(), |e| k + e);
+        let tag = &piece[k..end];
+        let name = xml_attr(tag, "Name").unwrap_or_default();
+        let is_points = points_at.as_ref().is_some_and(|r| r.contains(&k));
+        let is_data = data_at.as_ref().is_some_and(|r| r.contains(&k));
+        if !is_points && !is_data {
+            continue; // cells: connectivity, offsets, types
+        }
+        if xml_attr(tag, "format").as_deref() != Some("appended") {
+            return Err(bad(format!(
+                "array `{name}`: only format=\"appended\" is supported"
+            )));
+        }
+        let ty = xml_attr(tag, "type").unwrap_or_default();
+        let offset: usize = xml_attr(tag, "offset")
+            .and_then(|v| v.parse().ok())
+            .ok_or_else(|| bad(format!("array `{name}`: no valid offset")))?;
+        let comps: usize = match xml_attr(tag, "NumberOfComponents") {
+            None => 1,
+            Some(v) => v
+                .parse()
+                .map_err(|_| bad(format!("array `{name}`: bad NumberOfComponents `{v}`")))?,
+        };
+        if ty != "Float64" {
+            return Err(bad(format!("array `{name}`: type {ty}, expected Float64")));
+        }
+        if is_points {
+            if comps != 3 {
+                return Err(bad(format!("Points: {comps} components, expected 3")));
+            }
+            let v = block("Points", offset, 3 * n)?;
+            points = Some(v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect());
+        } else {
+            arrays.push((name.clone(), comps, block(&name, offset, comps * n)?));
+        }
+    }
+    Ok(VtuData {
+        points: points.ok_or_else(|| bad("no <Points> array".into()))?,
+        arrays,
+    })
 }
