@@ -52,8 +52,10 @@ pub struct AutoSearch {
     pub tree_factor: Option<f64>,
 }
 
-/// Particles sampled by the cost estimate (every ⌈N/SAMPLE⌉-th): enough for a ratio stable
-/// to a few per cent, at ~1 % of a build (the binning pass over all particles dominates).
+/// Particles sampled by the cost estimate (every ⌈N/SAMPLE⌉-th, a fixed stride, so the
+/// decision is a function of the input only). Measured cost of the whole estimate (binning
+/// every particle plus the sampled stencils): 2–7 ms at 1e5 and 62 ms at 1e6 in 3-D on a
+/// loaded machine, a few per cent of a build (docs/performance.md).
 const SAMPLE: usize = 4096;
 
 impl AutoSearch {
