@@ -537,6 +537,17 @@ mod tests {
         std::fs::write(&cut, &bytes[..bytes.len() - 60]).unwrap();
         let e = read_vtu(&cut).unwrap_err().to_string();
         assert!(e.contains("cut.vtu") && e.contains("truncated"), "{e}");
+        // Offsets and sizes come from the file: absurd ones are errors, not overflows.
+        let text = String::from_utf8_lossy(&bytes).into_owned();
+        let at = text.find("offset=\"").unwrap() + "offset=\"".len();
+        let end = at + text[at..].find('"').unwrap();
+        let mut hostile = bytes[..at].to_vec();
+        hostile.extend_from_slice(b"18446744073709551615");
+        hostile.extend_from_slice(&bytes[end..]);
+        let huge = d.path().join("huge.vtu");
+        std::fs::write(&huge, &hostile).unwrap();
+        let e = read_vtu(&huge).unwrap_err().to_string();
+        assert!(e.contains("huge.vtu") && e.contains("past the end"), "{e}");
         let other = d.path().join("x.vtu");
         std::fs::write(&other, b"<?xml version=\"1.0\"?><VTKFile/>").unwrap();
         let e = read_vtu(&other).unwrap_err().to_string();
@@ -846,24 +857,28 @@ pub fn read_vtu(path: impl AsRef<Path>) -> Result<VtuData, IoError> {
         .and_then(|v| v.parse().ok())
         .ok_or_else(|| bad("<Piece> has no valid NumberOfPoints".into()))?;
     let block = |name: &str, offset: usize, expect: usize| -> Result<Vec<f64>, IoError> {
-        let len_at = data.get(offset..offset + 8).ok_or_else(|| {
+        // Checked arithmetic: offsets and counts come from the file.
+        let past_end = || {
             bad(format!(
                 "array `{name}`: offset {offset} is past the end of the data"
             ))
-        })?;
-        let len = u64::from_le_bytes(len_at.try_into().expect("8 bytes")) as usize;
-        if len != 8 * expect {
+        };
+        let body = offset.checked_add(8).ok_or_else(past_end)?;
+        let len_at = data.get(offset..body).ok_or_else(past_end)?;
+        let len = u64::from_le_bytes(len_at.try_into().expect("a slice of 8 bytes"));
+        let want = expect.checked_mul(8).and_then(|b| u64::try_from(b).ok());
+        if want != Some(len) {
             return Err(bad(format!(
-                "array `{name}`: {len} bytes, expected {} ({expect} Float64 values)",
-                8 * expect
+                "array `{name}`: {len} bytes, expected 8 × {expect} (Float64 values)"
             )));
         }
-        let raw = data
-            .get(offset + 8..offset + 8 + len)
+        let raw = body
+            .checked_add(len as usize)
+            .and_then(|end| data.get(body..end))
             .ok_or_else(|| bad(format!("array `{name}`: truncated")))?;
         Ok(raw
             .chunks_exact(8)
-            .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+            .map(|c| f64::from_le_bytes(c.try_into().expect("chunks of 8 bytes")))
             .collect())
     };
     // The byte ranges of the <Points> and <PointData> sections of the piece.
