@@ -67,6 +67,7 @@
 #![deny(missing_docs)]
 
 mod diagnostics;
+pub mod extremes;
 mod images;
 mod report;
 

@@ -7,6 +7,7 @@
 //!         [--out DIR] [--threads N] [--schedule sequential|concurrent] [--field rho]
 //!         [--report-only | --resume]
 //! compare --list
+//! compare --extremes [--quick] [--formulations ...] [--out DIR] [--threads N]
 //! ```
 //!
 //! With no scene it runs `--problem kh-mcnally --set setup.n=96` (under 5 minutes). Exit codes: 0 success (or a clean stop by
@@ -22,7 +23,7 @@ use fsisph_runner::{Progress, ProgressFn};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use sph_io::scene::SceneSource;
 use std::collections::BTreeMap;
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -80,6 +81,71 @@ struct Cli {
     /// loses at most that much work.
     #[arg(long)]
     resume: bool,
+    /// Run the stability-at-the-extremes cases (scenes/extremes/, docs/results/extremes.md)
+    /// for each formulation and write DIR/extremes.md and DIR/extremes.json (default DIR
+    /// out/extremes); --threads runs that many cases at a time.
+    #[arg(long, conflicts_with_all = ["scene", "problem", "report_only", "resume"])]
+    extremes: bool,
+    /// With --extremes: the CI-sized variants (fewer particles, shorter times).
+    #[arg(long, requires = "extremes")]
+    quick: bool,
+}
+
+/// `compare --extremes`: run every case, print a line per run, write the tables.
+fn run_extremes(cli: &Cli) -> Result<ExitCode, CompareError> {
+    use compare::extremes::{CASES, markdown, run_all};
+    let formulations = parse_formulations(&cli.formulations)?;
+    let dir = scene_dirs()
+        .into_iter()
+        .find(|d| d.join("extremes").is_dir())
+        .ok_or_else(|| CompareError::UnknownProblem {
+            name: "extremes/".into(),
+            searched: scene_dirs()
+                .iter()
+                .map(|d| d.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
+            available: "a scenes/ directory with extremes/ in it".into(),
+        })?;
+    let out = cli
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out/extremes"));
+    let workers = cli.threads.unwrap_or_else(|| {
+        std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+    });
+    let log = |r: &compare::extremes::CaseResult| {
+        eprintln!(
+            "{:>14} {:>6}: {}{}",
+            r.case,
+            r.formulation,
+            r.verdict.word(),
+            r.steps.map_or(String::new(), |s| format!(" ({s} steps)"))
+        );
+    };
+    let results = run_all(CASES, &formulations, &dir, cli.quick, &out, workers, &log);
+    let mut command = String::from("compare --extremes");
+    if cli.quick {
+        command.push_str(" --quick");
+    }
+    let md = markdown(&results, cli.quick, &command);
+    let md_path = out.join("extremes.md");
+    sph_io::atomic_write(&md_path, |w| w.write_all(md.as_bytes()))?;
+    let json = serde_json::to_string_pretty(&results).map_err(|e| CompareError::File {
+        path: out.join("extremes.json"),
+        message: e.to_string(),
+    })?;
+    sph_io::atomic_write(out.join("extremes.json"), |w| w.write_all(json.as_bytes()))?;
+    println!("{md}");
+    println!("results in {}", md_path.display());
+    let broken = results
+        .iter()
+        .any(|r| matches!(r.verdict, compare::extremes::Verdict::Failed { .. }));
+    Ok(if broken {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
 }
 
 /// One bar per formulation on stderr (hidden when stderr is not a terminal).
@@ -157,6 +223,9 @@ fn run(cli: Cli) -> Result<ExitCode, CompareError> {
             println!("{stem:<24} {}", e.description);
         }
         return Ok(ExitCode::SUCCESS);
+    }
+    if cli.extremes {
+        return run_extremes(&cli);
     }
     let formulations = parse_formulations(&cli.formulations)?;
     let schedule: Schedule = cli.schedule.parse()?;

@@ -29,6 +29,21 @@ pub enum HydroError {
         /// Offending value.
         value: f64,
     },
+    /// The specific internal energy became negative (unphysical for every built-in EOS:
+    /// a gamma-law gas would have negative pressure and an imaginary sound speed).
+    #[error(
+        "negative specific internal energy at particle {index} (id {id}, material `{material}`): {value}"
+    )]
+    NegativeEnergy {
+        /// Particle index.
+        index: usize,
+        /// Stable particle id.
+        id: u64,
+        /// Material name.
+        material: String,
+        /// Offending value.
+        value: f64,
+    },
     /// The formulation cannot handle a material (e.g. PSPH with a non-ideal EOS).
     #[error("formulation `{formulation}` cannot use material `{material}`: {reason}")]
     UnsupportedMaterial {

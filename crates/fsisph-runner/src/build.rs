@@ -404,21 +404,7 @@ where
         key: "integrator".into(),
         message: e.to_string(),
     })?;
-    for b in &scene.boundaries {
-        let BoundarySpec::ReflectingWall {
-            axis,
-            position,
-            side,
-        } = *b;
-        sim.add_wall(ReflectingWall {
-            axis,
-            position,
-            side: match side {
-                SideName::Lower => WallSide::Lower,
-                SideName::Upper => WallSide::Upper,
-            },
-        });
-    }
+    add_boundaries(&mut sim, scene, file)?;
     if let Some(g) = &scene.gravity {
         sim.add_body_force(Box::new(ConstantGravity::<D> { g: vec_d(&g.g) }));
     }
@@ -426,6 +412,136 @@ where
         add_setup_packages(&mut sim, scene, s);
     }
     Ok(sim)
+}
+
+fn wall_side(side: SideName) -> WallSide {
+    match side {
+        SideName::Lower => WallSide::Lower,
+        SideName::Upper => WallSide::Upper,
+    }
+}
+
+/// The `[[boundaries]]` of a scene: walls, inflow and outflow planes. An open plane's buffer
+/// is two support radii of the largest initial h (inflow: of its own layers too): the
+/// particles next to the plane keep a full kernel of neighbours, and so do the buffer
+/// particles that act on them (sph-integrators/tests/open_boundaries.rs: with one support a
+/// uniform subsonic stream drifts by 6 %, with two it stays within 1.3e-4).
+fn add_boundaries<const D: usize>(
+    sim: &mut Sim<D>,
+    scene: &Scene,
+    file: &str,
+) -> Result<(), RunError>
+where
+    Dim<D>: Dimension<D>,
+    KernelKind: Kernel<D>,
+{
+    let extent = Kernel::<D>::extent(&scene.kernel.kind);
+    let h_max = sim.particles().h()[..sim.n_real()]
+        .iter()
+        .copied()
+        .fold(0.0, f64::max);
+    for (k, b) in scene.boundaries.iter().enumerate() {
+        match b {
+            BoundarySpec::ReflectingWall {
+                axis,
+                position,
+                side,
+            } => sim.add_wall(ReflectingWall {
+                axis: *axis,
+                position: *position,
+                side: wall_side(*side),
+            }),
+            BoundarySpec::Inflow {
+                axis,
+                position,
+                side,
+                material,
+                rho,
+                pressure,
+                u,
+                speed,
+                spacing,
+            } => {
+                let key = |f: &str| format!("boundaries.{k}.{f}");
+                let setup_err = |f: &str, message: String| RunError::Setup {
+                    file: file.to_string(),
+                    key: key(f),
+                    message,
+                };
+                let id = sim.materials().by_name(material).ok_or_else(|| {
+                    setup_err("material", format!("`{material}` is not a material"))
+                })?;
+                let eos = sim
+                    .materials()
+                    .get(id)
+                    .map_err(|e| setup_err("material", e.to_string()))?
+                    .eos
+                    .clone();
+                let u = match (pressure, u) {
+                    (Some(p), _) => eos.specific_energy(*rho, *p).map_err(|e| {
+                        setup_err(
+                            "pressure",
+                            format!("the EOS cannot reach P = {p} at ρ = {rho}: {e}"),
+                        )
+                    })?,
+                    (None, Some(u)) => *u,
+                    (None, None) => {
+                        return Err(setup_err("pressure", "give `pressure` or `u`".into()));
+                    }
+                };
+                // One layer: a cell-centred lattice of `spacing` across the domain's
+                // transverse extent (validated to be bounded); a single point in 1-D.
+                let (lo, hi) = (
+                    scene.domain.lo.clone().unwrap_or_default(),
+                    scene.domain.hi.clone().unwrap_or_default(),
+                );
+                let mut layer = vec![Vector::<D>::zeros()];
+                for a in (0..D).filter(|a| a != axis) {
+                    let n = ((hi[a] - lo[a]) / spacing).round().max(1.0) as usize;
+                    let step = (hi[a] - lo[a]) / n as f64;
+                    let start = lo[a];
+                    layer = layer
+                        .iter()
+                        .flat_map(|p| {
+                            (0..n).map(move |i| {
+                                let mut q = *p;
+                                q[a] = start + (i as f64 + 0.5) * step;
+                                q
+                            })
+                        })
+                        .collect();
+                }
+                let cell: f64 = spacing.powi(D as i32);
+                let h = scene.kernel.n_per_h * spacing;
+                sim.add_inflow(Inflow {
+                    axis: *axis,
+                    position: *position,
+                    side: wall_side(*side),
+                    buffer: 2.0 * extent * h.max(h_max),
+                    spacing: *spacing,
+                    layer,
+                    rho: *rho,
+                    u,
+                    speed: *speed,
+                    mass: rho * cell,
+                    h,
+                    material: id,
+                    upstream: *position,
+                });
+            }
+            BoundarySpec::Outflow {
+                axis,
+                position,
+                side,
+            } => sim.add_outflow(Outflow {
+                axis: *axis,
+                position: *position,
+                side: wall_side(*side),
+                buffer: 2.0 * extent * h_max,
+            }),
+        }
+    }
+    Ok(())
 }
 
 /// Walls, inflow, outflow and gravity of a `[setup]`. Buffers are one support radius (the

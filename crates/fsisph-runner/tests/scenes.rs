@@ -397,3 +397,37 @@ fn vtu_snapshots_read_back_and_render_with_their_scene() {
     assert!(err.contains("summary.json"), "{err}");
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+#[test]
+fn inflow_and_outflow_planes_are_checked_and_named() {
+    let n = std::fs::read_to_string(scene("sod.toml"))
+        .unwrap()
+        .matches("[[boundaries]]")
+        .count();
+    let m = text_err(|t| {
+        format!(
+            "{t}\n[[boundaries]]\ntype = \"inflow\"\naxis = 0\nposition = 0.0\nside = \"lower\"\n\
+             material = \"steam\"\nrho = 1.0\nspeed = -1.0\nspacing = 0.01\n"
+        )
+    });
+    assert!(
+        m.contains(&format!("`boundaries.{n}.material`")) && m.contains("steam"),
+        "{m}"
+    );
+    assert!(
+        m.contains(&format!(
+            "`boundaries.{n}.speed` = -1 is outside the allowed range (0, inf)"
+        )),
+        "{m}"
+    );
+    assert!(
+        m.contains(&format!("`boundaries.{n}.pressure`")) && m.contains("exactly one"),
+        "{m}"
+    );
+    let m = text_err(|t| {
+        format!(
+            "{t}\n[[boundaries]]\ntype = \"outflow\"\naxis = 0\nposition = 1.0\nside = \"upper\"\nspeed = 1.0\n"
+        )
+    });
+    assert!(m.contains("unknown field `speed`"), "{m}");
+}

@@ -982,6 +982,7 @@ where
         let fine = |i: usize| {
             p.pos()[i].iter().all(|x| x.is_finite())
                 && p.vel()[i].iter().all(|x| x.is_finite())
+                && p.u()[i] >= 0.0
                 && p.u()[i].is_finite()
                 && p.rho()[i] > 0.0
         };
@@ -1012,6 +1013,21 @@ where
             }
             if !p.u()[i].is_finite() {
                 return Err(self.hydro_err(bad("specific energy", p.u()[i])));
+            }
+            // Compatible energy can drive u below zero in a near-vacuum expansion or a
+            // start-up overshoot; every built-in EOS is unphysical there, so stop with the
+            // particle named rather than continue on a clamped sound speed.
+            if p.u()[i] < 0.0 {
+                return Err(self.hydro_err(HydroError::NegativeEnergy {
+                    index: i,
+                    id: p.id()[i],
+                    material: self
+                        .materials
+                        .name(p.material()[i])
+                        .unwrap_or("?")
+                        .to_string(),
+                    value: p.u()[i],
+                }));
             }
             if !(p.rho()[i] > 0.0) {
                 return Err(self.hydro_err(HydroError::NonPositive {

@@ -760,7 +760,7 @@ pub enum SideName {
 }
 
 /// `[[boundaries]]`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum BoundarySpec {
     /// A free-slip plane wall by mirror ghosts.
@@ -772,6 +772,50 @@ pub enum BoundarySpec {
         /// Side of the fluid.
         side: SideName,
     },
+    /// An inflow plane: a buffer of prescribed-state layers outside the plane, fed with new
+    /// layers as the flow carries them in.
+    Inflow {
+        /// Normal axis, < dim.
+        axis: usize,
+        /// Plane coordinate.
+        position: f64,
+        /// Side of the interior (`lower`: the interior is above the plane, flow along +axis).
+        side: SideName,
+        /// Material of the inflowing particles (a `materials.name`).
+        material: String,
+        /// Density.
+        rho: f64,
+        /// Pressure (u from the EOS); exactly one of `pressure` and `u`.
+        #[serde(default)]
+        pressure: Option<f64>,
+        /// Specific internal energy.
+        #[serde(default)]
+        u: Option<f64>,
+        /// Speed into the domain (> 0).
+        speed: f64,
+        /// Lattice spacing of the layers (along the axis and across it).
+        spacing: f64,
+    },
+    /// An outflow plane: particles more than a support radius beyond it are removed.
+    Outflow {
+        /// Normal axis, < dim.
+        axis: usize,
+        /// Plane coordinate.
+        position: f64,
+        /// Side of the interior (`upper`: the interior is below the plane).
+        side: SideName,
+    },
+}
+
+impl BoundarySpec {
+    /// The plane's normal axis and coordinate.
+    pub fn plane(&self) -> (usize, f64) {
+        match self {
+            BoundarySpec::ReflectingWall { axis, position, .. }
+            | BoundarySpec::Inflow { axis, position, .. }
+            | BoundarySpec::Outflow { axis, position, .. } => (*axis, *position),
+        }
+    }
 }
 
 /// `[gravity]`.

@@ -263,7 +263,47 @@ pub(super) fn validate(s: &Scene) -> Vec<Issue> {
     }
 
     for (k, b) in s.boundaries.iter().enumerate() {
-        let BoundarySpec::ReflectingWall { axis, position, .. } = b;
+        let (axis, position) = b.plane();
+        let (axis, position) = (&axis, &position);
+        if let BoundarySpec::Inflow {
+            material,
+            rho,
+            pressure,
+            u,
+            speed,
+            spacing,
+            ..
+        } = b
+        {
+            let key = |f: &str| format!("boundaries.{k}.{f}");
+            if !s.materials.iter().any(|m| &m.name == material) {
+                c.push(
+                    key("material"),
+                    format!("`{material}` is not a `materials.name`"),
+                );
+            }
+            c.positive(&key("rho"), *rho);
+            c.positive(&key("speed"), *speed);
+            c.positive(&key("spacing"), *spacing);
+            match (pressure, u) {
+                (Some(p), None) => c.non_negative(&key("pressure"), *p),
+                (None, Some(u)) => c.non_negative(&key("u"), *u),
+                _ => c.push(key("pressure"), "give exactly one of `pressure` and `u`"),
+            }
+            // The layer spans the domain across the flow: those axes need bounds.
+            for a in (0..dim).filter(|a| a != axis) {
+                let bounded = s.domain.lo.as_ref().is_some_and(|l| l.len() > a)
+                    && s.domain.hi.as_ref().is_some_and(|h| h.len() > a);
+                if !bounded {
+                    c.push(
+                        key("axis"),
+                        format!(
+                            "an inflow across a {dim}-D domain needs `domain.lo`/`domain.hi` on axis {a} (the layer spans it)"
+                        ),
+                    );
+                }
+            }
+        }
         if *axis >= dim {
             c.push(
                 format!("boundaries.{k}.axis"),
@@ -284,7 +324,9 @@ pub(super) fn validate(s: &Scene) -> Vec<Issue> {
         {
             c.push(
                 format!("boundaries.{k}.axis"),
-                format!("axis {axis} is periodic; a wall and periodicity exclude each other"),
+                format!(
+                    "axis {axis} is periodic; a wall or an open plane and periodicity exclude each other"
+                ),
             );
         }
     }
