@@ -2,7 +2,9 @@
 //! tube) run for SPH, PSPH and FSISPH, each judged by the same contract:
 //!
 //! * it **survives**: reaches its end time with every field finite, ρ > 0 and u ≥ 0 (the
-//!   integrator checks this after every step), total mass unchanged bit for bit (the masses
+//!   integrator checks this after every step; u may undershoot by 1e-3 of the largest
+//!   specific energy, the truncation level of cold gas, `[integrator]
+//!   negative_energy_tolerance`), total mass unchanged bit for bit (the masses
 //!   of the final state, summed in id order, equal the initial snapshot's), and total energy
 //!   conserved to |ΔE/E| < 1e-12 (compatible energy, no external work); in the one case with
 //!   open boundaries every final particle's mass is bitwise one of the initial masses (the
@@ -456,7 +458,24 @@ fn judge_finished(case: &Case, out: &Path, final_csv: &Path, r: &mut CaseResult)
             message: "final state has a non-finite value".into(),
         };
     }
-    if !(r.min_rho.unwrap_or(f64::NAN) > 0.0) || !(r.min_u.unwrap_or(f64::NAN) >= 0.0) {
+    // u ≥ 0 up to the integrator's default tolerance (1e-3 of the largest specific energy:
+    // the truncation-level undershoot of cold gas under compatible energy).
+    let e_max = match (fin.fields.get("u"), fin.fields.get("vx")) {
+        (Some(u), Some(_)) => (0..u.len())
+            .map(|i| {
+                u[i] + 0.5
+                    * ["vx", "vy", "vz"]
+                        .iter()
+                        .filter_map(|c| fin.fields.get(*c))
+                        .map(|c| c[i] * c[i])
+                        .sum::<f64>()
+            })
+            .fold(0.0, f64::max),
+        _ => f64::NAN,
+    };
+    let rho_ok = r.min_rho.is_some_and(|v| v > 0.0);
+    let u_ok = r.min_u.is_some_and(|v| v >= -1e-3 * e_max);
+    if !rho_ok || !u_ok {
         return Verdict::Failed {
             message: format!(
                 "final state has min rho {:?}, min u {:?}",
@@ -472,7 +491,7 @@ fn judge_finished(case: &Case, out: &Path, final_csv: &Path, r: &mut CaseResult)
     // Energy: compatible energy conserves it to round-off; 1e-12 leaves ~1e3 ulps of the
     // per-step summation error over a few thousand steps (measured 1e-15..1e-13).
     let de = r.energy_error_relative.unwrap_or(f64::NAN);
-    if !case.open && !(de.abs() < 1e-12) {
+    if !case.open && (de.is_nan() || de.abs() >= 1e-12) {
         return Verdict::Failed {
             message: format!("energy error {de:e} (allowed 1e-12)"),
         };

@@ -70,6 +70,7 @@ mod diagnostics;
 pub mod extremes;
 mod images;
 mod report;
+pub mod tradeoff;
 
 pub use diagnostics::{Diagnostics, sample_indices};
 pub use images::{
@@ -123,6 +124,9 @@ pub enum CompareError {
         /// The shipped scenes' names.
         available: String,
     },
+    /// Command-line options that do not go together.
+    #[error("{0}")]
+    Usage(String),
     /// A `--field` that cannot be drawn.
     #[error(
         "unknown field `{0}` (--field or [output] render_field); allowed: rho, p, u, v, cs, h, mass"

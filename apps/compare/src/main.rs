@@ -8,6 +8,7 @@
 //!         [--report-only | --resume]
 //! compare --list
 //! compare --extremes [--quick] [--formulations ...] [--out DIR] [--threads N]
+//! compare --tradeoff [--quick] [--max-particles N] [--formulations ...] [--out DIR] [--threads N]
 //! ```
 //!
 //! With no scene it runs `--problem kh-mcnally --set setup.n=96` (under 5 minutes). Exit codes: 0 success (or a clean stop by
@@ -86,9 +87,98 @@ struct Cli {
     /// out/extremes); --threads runs that many cases at a time.
     #[arg(long, conflicts_with_all = ["scene", "problem", "report_only", "resume"])]
     extremes: bool,
-    /// With --extremes: the CI-sized variants (fewer particles, shorter times).
-    #[arg(long, requires = "extremes")]
+    /// With --extremes: the CI-sized variants (fewer particles, shorter times); with
+    /// --tradeoff: the smallest rung of each problem with the default kernel only.
+    #[arg(long)]
     quick: bool,
+    /// Run the speed/accuracy ladders (docs/results/tradeoff.md) and write DIR/tradeoff.md,
+    /// DIR/tradeoff.json and DIR/pareto-<problem>.png (default DIR out/tradeoff); runs
+    /// already in DIR with the same settings are reused. --threads: threads per run
+    /// (default 2).
+    #[arg(long, conflicts_with_all = ["scene", "problem", "report_only", "resume", "extremes"])]
+    tradeoff: bool,
+    /// With --tradeoff: skip rungs with more particles than this.
+    #[arg(long, requires = "tradeoff")]
+    max_particles: Option<usize>,
+}
+
+/// `compare --tradeoff`: run the ladders, write the table and the Pareto plots.
+fn run_tradeoff_cmd(cli: &Cli) -> Result<ExitCode, CompareError> {
+    use compare::tradeoff::{TradeoffOptions, markdown, pareto_plot, problems, run_tradeoff};
+    let formulations = parse_formulations(&cli.formulations)?;
+    let dir = scene_dirs()
+        .into_iter()
+        .find(|d| d.join("sod.toml").is_file())
+        .ok_or_else(|| CompareError::UnknownProblem {
+            name: "sod".into(),
+            searched: scene_dirs()
+                .iter()
+                .map(|d| d.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
+            available: "a scenes/ directory with the shipped scenes".into(),
+        })?;
+    let out = cli
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out/tradeoff"));
+    let opts = TradeoffOptions {
+        formulations,
+        threads: cli.threads.unwrap_or(2),
+        max_particles: cli.max_particles.unwrap_or(0),
+        quick: cli.quick,
+    };
+    let log = |r: &compare::tradeoff::Row| {
+        eprintln!(
+            "{:>15} {:>12} {:>8} {:>6}: {} particles, {} steps, {:.2} s, error {:.4e}{}",
+            r.problem,
+            r.kernel,
+            r.resolution,
+            r.formulation,
+            r.particles,
+            r.steps,
+            r.wall_seconds,
+            r.error,
+            r.failure
+                .as_ref()
+                .map_or(String::new(), |f| format!(" (not measured: {f})"))
+        );
+    };
+    let list = problems();
+    let (rows, skipped) = run_tradeoff(&list, &dir, &out, &opts, &log);
+    std::fs::create_dir_all(&out).map_err(|e| CompareError::File {
+        path: out.clone(),
+        message: e.to_string(),
+    })?;
+    for p in &list {
+        if rows
+            .iter()
+            .any(|r| r.problem == p.name && r.failure.is_none())
+        {
+            pareto_plot(&rows, p, &out.join(format!("pareto-{}.png", p.name)))?;
+        }
+    }
+    let mut command = String::from("compare --tradeoff");
+    if cli.quick {
+        command.push_str(" --quick");
+    }
+    if let Some(m) = cli.max_particles {
+        command.push_str(&format!(" --max-particles {m}"));
+    }
+    let md = markdown(&rows, &skipped, &command);
+    sph_io::atomic_write(out.join("tradeoff.md"), |w| w.write_all(md.as_bytes()))?;
+    let json = serde_json::to_string_pretty(&rows).map_err(|e| CompareError::File {
+        path: out.join("tradeoff.json"),
+        message: e.to_string(),
+    })?;
+    sph_io::atomic_write(out.join("tradeoff.json"), |w| w.write_all(json.as_bytes()))?;
+    println!("{md}");
+    println!("results in {}", out.join("tradeoff.md").display());
+    Ok(if rows.iter().any(|r| r.failure.is_some()) {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
 }
 
 /// `compare --extremes`: run every case, print a line per run, write the tables.
@@ -224,8 +314,16 @@ fn run(cli: Cli) -> Result<ExitCode, CompareError> {
         }
         return Ok(ExitCode::SUCCESS);
     }
+    if cli.quick && !cli.extremes && !cli.tradeoff {
+        return Err(CompareError::Usage(
+            "--quick needs --extremes or --tradeoff (allowed: compare --extremes --quick, compare --tradeoff --quick)".into(),
+        ));
+    }
     if cli.extremes {
         return run_extremes(&cli);
+    }
+    if cli.tradeoff {
+        return run_tradeoff_cmd(&cli);
     }
     let formulations = parse_formulations(&cli.formulations)?;
     let schedule: Schedule = cli.schedule.parse()?;

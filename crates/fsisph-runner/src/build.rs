@@ -366,6 +366,7 @@ pub fn integrator_config(scene: &Scene) -> IntegratorConfig {
         dt_initial: i.dt_initial.unwrap_or(f64::INFINITY),
         compatible_energy: i.compatible_energy,
         skin_fraction: i.skin_fraction,
+        negative_energy_tolerance: i.negative_energy_tolerance,
     }
 }
 

@@ -46,6 +46,14 @@ pub struct IntegratorConfig {
     pub compatible_energy: bool,
     /// Verlet skin as a fraction of the largest support radius (0 rebuilds every time).
     pub skin_fraction: f64,
+    /// A step fails when some particle's specific energy falls below
+    /// `−negative_energy_tolerance × e_max`, e_max the largest specific energy u + |v|²/2
+    /// of the state (0: any u < 0 fails). Cold gas (u ≈ 0, as in Noh or Sedov's ambient)
+    /// undershoots under compatible energy (measured in PSPH Noh against e_max = 0.5:
+    /// −8e-9 at N = 100, −1.7e-6 at N = 400; PSPH at Mach 1000, −5e-7); 1e-3 lets those runs
+    /// finish and stops a collapse (FSISPH on `scenes/extremes/scales.toml`: −3e10 J/kg
+    /// against e_max ~1e6).
+    pub negative_energy_tolerance: f64,
 }
 
 impl Default for IntegratorConfig {
@@ -59,6 +67,7 @@ impl Default for IntegratorConfig {
             dt_initial: f64::INFINITY,
             compatible_energy: true,
             skin_fraction: 0.1,
+            negative_energy_tolerance: 1e-3,
         }
     }
 }
@@ -269,6 +278,15 @@ where
         }
         if !(config.skin_fraction >= 0.0 && config.skin_fraction.is_finite()) {
             return bad("skin_fraction", config.skin_fraction, "[0, inf)");
+        }
+        if !(config.negative_energy_tolerance >= 0.0
+            && config.negative_energy_tolerance.is_finite())
+        {
+            return bad(
+                "negative_energy_tolerance",
+                config.negative_energy_tolerance,
+                "[0, inf)",
+            );
         }
         particles.validate().map_err(|e| IntegratorError::Hydro {
             step: 0,
@@ -993,6 +1011,13 @@ where
         {
             return Ok(());
         }
+        // Some check failed: the serial scan below names the first bad particle. The
+        // negative-energy floor scales with the largest specific energy present.
+        let u_floor = self.config.negative_energy_tolerance
+            * (0..self.n_real)
+                .map(|i| p.u()[i] + 0.5 * p.vel()[i].norm_squared())
+                .filter(|e| e.is_finite())
+                .fold(0.0, f64::max);
         for i in 0..self.n_real {
             let bad = |field: &'static str, value: f64| HydroError::NonFinite {
                 field,
@@ -1016,8 +1041,9 @@ where
             }
             // Compatible energy can drive u below zero in a near-vacuum expansion or a
             // start-up overshoot; every built-in EOS is unphysical there, so stop with the
-            // particle named rather than continue on a clamped sound speed.
-            if p.u()[i] < 0.0 {
+            // particle named rather than continue on a clamped sound speed. Undershoots of
+            // cold gas at truncation level (below the tolerance × e_max) pass.
+            if p.u()[i] < -u_floor {
                 return Err(self.hydro_err(HydroError::NegativeEnergy {
                     index: i,
                     id: p.id()[i],

@@ -87,8 +87,8 @@ pub use error::IoError;
 pub use image::RgbImage;
 pub use plot::{
     EXACT_COLOUR, PARTICLE_COLOUR, PlotOptions, ProfilePlot, Series, plot_profile, plot_profiles,
-    plot_time_series, render_profile, render_profiles, render_time_series,
-    render_time_series_with_reference, series_colour,
+    plot_scatter, plot_time_series, render_profile, render_profiles, render_scatter,
+    render_time_series, render_time_series_with_reference, series_colour,
 };
 pub use render::{
     ColorMap, FieldGrid, GridSpec, MAX_PIXELS, OwnedField, Panel, PeriodicBox, PixelRect,

@@ -36,6 +36,8 @@ pub struct PlotOptions {
     pub y_range: Option<(f64, f64)>,
     /// Logarithmic y axis (non-positive y values are then left out of the curves).
     pub log_y: bool,
+    /// Logarithmic x axis (non-positive x values are then left out).
+    pub log_x: bool,
 }
 
 impl Default for PlotOptions {
@@ -49,6 +51,7 @@ impl Default for PlotOptions {
             x_range: None,
             y_range: None,
             log_y: false,
+            log_x: false,
         }
     }
 }
@@ -237,9 +240,39 @@ fn check_finite(points: &[(f64, f64)], label: &str) -> Result<(), IoError> {
     }
 }
 
+/// A scatter of named point sets, each drawn as markers joined by a thin line (e.g. a
+/// resolution ladder on an error-against-cost plot; `log_x`/`log_y` for log–log).
+pub fn render_scatter(series: &[Series<'_>], opts: &PlotOptions) -> Result<RgbImage, IoError> {
+    if series.is_empty() {
+        return Err(IoError::invalid(
+            "series",
+            "empty; need at least one series",
+        ));
+    }
+    let mut all = Vec::new();
+    let mut items = Vec::new();
+    for (k, s) in series.iter().enumerate() {
+        check_finite(s.points, s.label)?;
+        all.extend_from_slice(s.points);
+        items.push(Item::Marked(*s, series_colour(k), k));
+    }
+    draw(opts, &all, &items)
+}
+
+/// Write [`render_scatter`] as a PNG (atomically).
+pub fn plot_scatter(
+    path: impl AsRef<Path>,
+    series: &[Series<'_>],
+    opts: &PlotOptions,
+) -> Result<(), IoError> {
+    render_scatter(series, opts)?.write_png(path)
+}
+
 enum Item<'a> {
     Line(Series<'a>, [u8; 3]),
     Points(Series<'a>, [u8; 3]),
+    /// Markers (shape by the index: circle, triangle, cross) joined by a thin line.
+    Marked(Series<'a>, [u8; 3], usize),
 }
 
 /// Resolve ranges, then draw on a linear or log y axis.
@@ -254,8 +287,8 @@ fn draw(opts: &PlotOptions, all: &[(f64, f64)], items: &[Item<'_>]) -> Result<Rg
         ));
     }
     let x_range = match opts.x_range {
-        Some(r) => check_range(r, "x_range", false)?,
-        None => auto_range(all.iter().map(|p| p.0), 0.02, false)?,
+        Some(r) => check_range(r, "x_range", opts.log_x)?,
+        None => auto_range(all.iter().map(|p| p.0), 0.02, opts.log_x)?,
     };
     let y_range = match opts.y_range {
         Some(r) => check_range(r, "y_range", opts.log_y)?,
@@ -268,34 +301,67 @@ fn draw(opts: &PlotOptions, all: &[(f64, f64)], items: &[Item<'_>]) -> Result<Rg
         let root = BitMapBackend::with_buffer(img.data_mut(), (w, h)).into_drawing_area();
         let xr = x_range.0..x_range.1;
         let yr = y_range.0..y_range.1;
-        if opts.log_y {
-            chart(&root, opts, xr, yr.log_scale(), 0.0, items, true)?;
-        } else {
-            chart(&root, opts, xr, yr, y_range.1 - y_range.0, items, false)?;
+        let (xw, yw) = (x_range.1 - x_range.0, y_range.1 - y_range.0);
+        match (opts.log_x, opts.log_y) {
+            (false, false) => chart(&root, opts, xr, yr, xw, yw, items, (false, false))?,
+            (false, true) => chart(
+                &root,
+                opts,
+                xr,
+                yr.log_scale(),
+                xw,
+                0.0,
+                items,
+                (false, true),
+            )?,
+            (true, false) => chart(
+                &root,
+                opts,
+                xr.log_scale(),
+                yr,
+                0.0,
+                yw,
+                items,
+                (true, false),
+            )?,
+            (true, true) => chart(
+                &root,
+                opts,
+                xr.log_scale(),
+                yr.log_scale(),
+                0.0,
+                0.0,
+                items,
+                (true, true),
+            )?,
         }
         root.present().map_err(draw_err)?;
     }
     Ok(img)
 }
 
-fn chart<DB, Y>(
+/// Draw the chart; `x_width`/`y_width` are the linear axes' widths for tick labels (0 on a
+/// log axis), `(log_x, log_y)` which axes are logarithmic.
+#[allow(clippy::too_many_arguments)]
+fn chart<DB, X, Y>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
     opts: &PlotOptions,
-    x: std::ops::Range<f64>,
+    x: X,
     y: Y,
-    y_range_width: f64,
+    x_width: f64,
+    y_width: f64,
     items: &[Item<'_>],
-    log_y: bool,
+    (log_x, log_y): (bool, bool),
 ) -> Result<(), IoError>
 where
     DB: DrawingBackend,
+    X: AsRangedCoord<Value = f64>,
+    X::CoordDescType: Ranged<ValueType = f64> + ValueFormatter<f64>,
     Y: AsRangedCoord<Value = f64>,
     Y::CoordDescType: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
     // Tick values computed by stepping can miss zero by round-off (5.6e-17); anything
     // below 1e-9 of the axis width is labelled 0.
-    let x_width = x.end - x.start;
-    let y_width = if log_y { 0.0 } else { y_range_width };
     let mut chart = ChartBuilder::on(root)
         .caption(&opts.title, (FAMILY, 22))
         .margin(14)
@@ -314,8 +380,8 @@ where
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(draw_err)?;
-    // On a log axis, points with y ≤ 0 cannot be placed; leave them out.
-    let keep = |p: &&(f64, f64)| !log_y || p.1 > 0.0;
+    // On a log axis, points with a coordinate ≤ 0 cannot be placed; leave them out.
+    let keep = |p: &&(f64, f64)| (!log_y || p.1 > 0.0) && (!log_x || p.0 > 0.0);
     for item in items {
         match item {
             Item::Line(s, c) => {
@@ -343,6 +409,48 @@ where
                     .map_err(draw_err)?
                     .label(s.label)
                     .legend(move |(x, y)| Circle::new((x + 10, y), 3, colour.filled()));
+            }
+            Item::Marked(s, c, k) => {
+                let colour = rgb(*c);
+                let pts: Vec<(f64, f64)> = s.points.iter().filter(keep).copied().collect();
+                chart
+                    .draw_series(LineSeries::new(pts.iter().copied(), colour.stroke_width(1)))
+                    .map_err(draw_err)?;
+                // Three marker shapes cycled with the index, colours by the index.
+                let label = s.label;
+                match *k % 3 {
+                    0 => {
+                        chart
+                            .draw_series(pts.iter().map(|&p| Circle::new(p, 5, colour.filled())))
+                            .map_err(draw_err)?
+                            .label(label)
+                            .legend(move |(x, y)| Circle::new((x + 10, y), 5, colour.filled()));
+                    }
+                    1 => {
+                        chart
+                            .draw_series(
+                                pts.iter()
+                                    .map(|&p| TriangleMarker::new(p, 6, colour.filled())),
+                            )
+                            .map_err(draw_err)?
+                            .label(label)
+                            .legend(move |(x, y)| {
+                                TriangleMarker::new((x + 10, y), 6, colour.filled())
+                            });
+                    }
+                    _ => {
+                        chart
+                            .draw_series(
+                                pts.iter()
+                                    .map(|&p| Cross::new(p, 5, colour.stroke_width(2))),
+                            )
+                            .map_err(draw_err)?
+                            .label(label)
+                            .legend(move |(x, y)| {
+                                Cross::new((x + 10, y), 5, colour.stroke_width(2))
+                            });
+                    }
+                }
             }
         }
     }

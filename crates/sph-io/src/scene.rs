@@ -624,6 +624,13 @@ pub struct IntegratorSpec {
     /// Verlet skin as a fraction of the support radius, ≥ 0 (default 0.1).
     #[serde(default = "d_skin")]
     pub skin_fraction: f64,
+    /// Stop when a particle's u < −this × the largest specific energy, ≥ 0 (default 1e-3).
+    #[serde(default = "d_neg_u")]
+    pub negative_energy_tolerance: f64,
+}
+
+fn d_neg_u() -> f64 {
+    1e-3
 }
 
 fn d_cfl() -> f64 {
@@ -644,6 +651,7 @@ impl Default for IntegratorSpec {
             dt_initial: None,
             compatible_energy: true,
             skin_fraction: d_skin(),
+            negative_energy_tolerance: d_neg_u(),
         }
     }
 }

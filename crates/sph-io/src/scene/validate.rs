@@ -141,6 +141,10 @@ pub(super) fn validate(s: &Scene) -> Vec<Issue> {
         c.positive("integrator.dt_initial", m);
     }
     c.non_negative("integrator.skin_fraction", i.skin_fraction);
+    c.non_negative(
+        "integrator.negative_energy_tolerance",
+        i.negative_energy_tolerance,
+    );
 
     // Materials.
     if s.materials.is_empty() {
