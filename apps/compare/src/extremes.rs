@@ -172,6 +172,12 @@ pub const CASES: &[Case] = &[
 pub enum Verdict {
     /// Reached the end time and met every check.
     Survived,
+    /// Reached the end time and met every check, but some final u is negative (within the
+    /// integrator's tolerance, 1e-3 of the largest specific energy): flagged, not hidden.
+    SurvivedNegativeEnergy {
+        /// The smallest final u.
+        min_u: f64,
+    },
     /// Stopped with a diagnostic and a checkpoint (both on disk).
     Stopped {
         /// Simulation time of the saved state.
@@ -196,6 +202,7 @@ impl Verdict {
     pub fn word(&self) -> &'static str {
         match self {
             Verdict::Survived => "survived",
+            Verdict::SurvivedNegativeEnergy { .. } => "survived, u < 0",
             Verdict::Stopped { .. } => "stopped",
             Verdict::Rejected { .. } => "n/a",
             Verdict::Failed { .. } => "FAILED",
@@ -496,7 +503,10 @@ fn judge_finished(case: &Case, out: &Path, final_csv: &Path, r: &mut CaseResult)
             message: format!("energy error {de:e} (allowed 1e-12)"),
         };
     }
-    Verdict::Survived
+    match r.min_u {
+        Some(u) if u < 0.0 => Verdict::SurvivedNegativeEnergy { min_u: u },
+        _ => Verdict::Survived,
+    }
 }
 
 /// Run `cases` × `formulations` into `out/<case>/<formulation>`, `workers` runs at a time
@@ -550,7 +560,8 @@ pub fn markdown(results: &[CaseResult], quick: bool, command: &str) -> String {
     s.push_str("# Stability at the extremes\n\n");
     s.push_str(&format!(
         "Written by `{command}` ({}; apps/compare/src/extremes.rs states the contract). \
-         `survived`: end time reached, all fields finite, ρ > 0, u ≥ 0, total mass \
+         `survived`: end time reached, all fields finite, ρ > 0, u ≥ 0 (`survived, u < 0`: \
+         some final u negative but above −1e-3 of the largest specific energy), total mass \
          unchanged bit for bit, |ΔE/E| < 1e-12 (open boundaries: each particle's mass \
          unchanged, energy reported only); `stopped`: a diagnostic and a checkpoint \
          were written; `n/a`: the formulation rejects the scene; `FAILED`: the contract was \
@@ -635,6 +646,12 @@ pub fn markdown(results: &[CaseResult], quick: bool, command: &str) -> String {
             )),
             Verdict::Failed { message } => Some(format!(
                 "* {} / {}: FAILED: {message}",
+                r.case, r.formulation
+            )),
+            Verdict::SurvivedNegativeEnergy { min_u } => Some(format!(
+                "* {} / {}: finished, but with negative specific energy at the end (min u = \
+                 {min_u:e}, within the integrator's tolerance of 1e-3 of the largest specific \
+                 energy)",
                 r.case, r.formulation
             )),
             Verdict::Survived => None,

@@ -102,22 +102,28 @@ struct Cli {
     max_particles: Option<usize>,
 }
 
-/// `compare --tradeoff`: run the ladders, write the table and the Pareto plots.
-fn run_tradeoff_cmd(cli: &Cli) -> Result<ExitCode, CompareError> {
-    use compare::tradeoff::{TradeoffOptions, markdown, pareto_plot, problems, run_tradeoff};
-    let formulations = parse_formulations(&cli.formulations)?;
-    let dir = scene_dirs()
+/// The first scene directory (docs/compare.md) that holds `entry` (the shipped scenes:
+/// `sod.toml`; the extreme cases: `extremes`).
+fn scene_dir_with(entry: &str) -> Result<PathBuf, CompareError> {
+    scene_dirs()
         .into_iter()
-        .find(|d| d.join("sod.toml").is_file())
+        .find(|d| d.join(entry).exists())
         .ok_or_else(|| CompareError::UnknownProblem {
-            name: "sod".into(),
+            name: entry.into(),
             searched: scene_dirs()
                 .iter()
                 .map(|d| d.display().to_string())
                 .collect::<Vec<_>>()
                 .join(", "),
-            available: "a scenes/ directory with the shipped scenes".into(),
-        })?;
+            available: format!("a scenes/ directory with {entry} in it"),
+        })
+}
+
+/// `compare --tradeoff`: run the ladders, write the table and the Pareto plots.
+fn run_tradeoff_cmd(cli: &Cli) -> Result<ExitCode, CompareError> {
+    use compare::tradeoff::{TradeoffOptions, markdown, pareto_plot, problems, run_tradeoff};
+    let formulations = parse_formulations(&cli.formulations)?;
+    let dir = scene_dir_with("sod.toml")?;
     let out = cli
         .out
         .clone()
@@ -165,7 +171,9 @@ fn run_tradeoff_cmd(cli: &Cli) -> Result<ExitCode, CompareError> {
     if let Some(m) = cli.max_particles {
         command.push_str(&format!(" --max-particles {m}"));
     }
-    let md = markdown(&rows, &skipped, &command);
+    let mut md = markdown(&rows, &skipped, &command);
+    md.push_str("\n## The cheapest run reaching each target\n\n");
+    md.push_str(&compare::tradeoff::recommendations(&rows, &list));
     sph_io::atomic_write(out.join("tradeoff.md"), |w| w.write_all(md.as_bytes()))?;
     let json = serde_json::to_string_pretty(&rows).map_err(|e| CompareError::File {
         path: out.join("tradeoff.json"),
@@ -174,29 +182,23 @@ fn run_tradeoff_cmd(cli: &Cli) -> Result<ExitCode, CompareError> {
     sph_io::atomic_write(out.join("tradeoff.json"), |w| w.write_all(json.as_bytes()))?;
     println!("{md}");
     println!("results in {}", out.join("tradeoff.md").display());
-    Ok(if rows.iter().any(|r| r.failure.is_some()) {
-        ExitCode::from(1)
-    } else {
-        ExitCode::SUCCESS
-    })
+    Ok(
+        if rows
+            .iter()
+            .any(|r| r.failure.is_some() && !r.not_applicable)
+        {
+            ExitCode::from(1)
+        } else {
+            ExitCode::SUCCESS
+        },
+    )
 }
 
 /// `compare --extremes`: run every case, print a line per run, write the tables.
 fn run_extremes(cli: &Cli) -> Result<ExitCode, CompareError> {
     use compare::extremes::{CASES, markdown, run_all};
     let formulations = parse_formulations(&cli.formulations)?;
-    let dir = scene_dirs()
-        .into_iter()
-        .find(|d| d.join("extremes").is_dir())
-        .ok_or_else(|| CompareError::UnknownProblem {
-            name: "extremes/".into(),
-            searched: scene_dirs()
-                .iter()
-                .map(|d| d.display().to_string())
-                .collect::<Vec<_>>()
-                .join(", "),
-            available: "a scenes/ directory with extremes/ in it".into(),
-        })?;
+    let dir = scene_dir_with("extremes")?;
     let out = cli
         .out
         .clone()

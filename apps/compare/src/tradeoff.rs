@@ -58,6 +58,8 @@ pub struct Problem {
     /// The kernels other than the default run on this many of the smallest rungs (the
     /// comparison is of the kernel's shape; the largest rungs' cost goes to the default).
     pub kernel_rungs: usize,
+    /// Target errors for the recommendation table (the cheapest run reaching each).
+    pub targets: &'static [f64],
 }
 
 /// The kernels compared on Sod and KH (equal support radius: 4 lattice spacings).
@@ -97,6 +99,7 @@ pub fn problems() -> Vec<Problem> {
                 .collect(),
             kernels: kernel_set(),
             kernel_rungs: 3,
+            targets: &[0.01, 0.005],
         },
         Problem {
             name: "noh-planar",
@@ -109,6 +112,7 @@ pub fn problems() -> Vec<Problem> {
                 .collect(),
             kernels: default_kernel(),
             kernel_rungs: 0,
+            targets: &[0.02, 0.01],
         },
         Problem {
             name: "sedov-2d",
@@ -127,6 +131,7 @@ pub fn problems() -> Vec<Problem> {
                 .collect(),
             kernels: default_kernel(),
             kernel_rungs: 0,
+            targets: &[0.05, 0.02],
         },
         Problem {
             name: "kh-mcnally",
@@ -139,6 +144,7 @@ pub fn problems() -> Vec<Problem> {
                 .collect(),
             kernels: kernel_set(),
             kernel_rungs: 1,
+            targets: &[0.5, 0.3],
         },
         Problem {
             name: "water-air-tube",
@@ -157,6 +163,7 @@ pub fn problems() -> Vec<Problem> {
                 .collect(),
             kernels: default_kernel(),
             kernel_rungs: 0,
+            targets: &[0.1, 0.03],
         },
     ]
 }
@@ -188,6 +195,8 @@ pub struct Row {
     pub metrics: BTreeMap<String, f64>,
     /// `None` if it ran; else why not (the run failed, or the error could not be measured).
     pub failure: Option<String>,
+    /// The formulation rejected the scene up front (PSPH and a non-ideal EOS): not a failure.
+    pub not_applicable: bool,
 }
 
 /// Sedov: `(|R_peak − R_s|/R_s, peak bin density)` from a 2-D final state.
@@ -292,6 +301,7 @@ fn run_rung(
         error: f64::NAN,
         metrics: BTreeMap::new(),
         failure: None,
+        not_applicable: false,
     };
     let stamp = dir.join("tradeoff-source.txt");
     let key = sets.join("\n");
@@ -320,6 +330,9 @@ fn run_rung(
                 return row;
             }
             Err(e) => {
+                // A rejection before the first step (the runner's Setup error) means the
+                // formulation does not apply; a Simulation error is a failed run.
+                row.not_applicable = matches!(e, fsisph_runner::RunError::Setup { .. });
                 row.failure = Some(e.to_string());
                 return row;
             }
@@ -464,9 +477,23 @@ pub fn pareto_plot(rows: &[Row], problem: &Problem, path: &Path) -> Result<(), s
             points: p,
         })
         .collect();
+    // Log axes label only their decades: span whole decades so both axes carry numbers.
+    let decades = |vals: &mut dyn Iterator<Item = f64>| -> Option<(f64, f64)> {
+        let (lo, hi) = vals
+            .filter(|v| *v > 0.0)
+            .fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
+        (lo.is_finite() && hi > 0.0).then(|| {
+            let (a, b) = (lo.log10().floor(), hi.log10().ceil());
+            (10f64.powf(a), 10f64.powf(if b > a { b } else { a + 1.0 }))
+        })
+    };
+    let x_range = decades(&mut pts.iter().flat_map(|(_, p)| p.iter().map(|q| q.0)));
+    let y_range = decades(&mut pts.iter().flat_map(|(_, p)| p.iter().map(|q| q.1)));
     let opts = PlotOptions {
         width: 900,
         height: 620,
+        x_range,
+        y_range,
         title: format!("{}: error against wall time (2 threads)", problem.name),
         x_label: "wall time per run (s)".into(),
         y_label: problem.error_name.into(),
@@ -475,6 +502,39 @@ pub fn pareto_plot(rows: &[Row], problem: &Problem, path: &Path) -> Result<(), s
         ..Default::default()
     };
     plot_scatter(path, &series, &opts)
+}
+
+/// For each problem and target error, the cheapest measured run (least wall time) whose
+/// error is at most the target, as markdown table rows
+/// `| problem | error ≤ target | formulation, kernel, resolution | wall s |`.
+pub fn recommendations(rows: &[Row], problems: &[Problem]) -> String {
+    let mut s = String::from(
+        "| problem | target | cheapest run reaching it | wall s (threads) | its error |\n|---|---|---|---:|---:|\n",
+    );
+    for p in problems {
+        for &t in p.targets {
+            let best = rows
+                .iter()
+                .filter(|r| r.problem == p.name && r.failure.is_none() && r.error <= t)
+                .min_by(|a, b| a.wall_seconds.total_cmp(&b.wall_seconds));
+            let cell = match best {
+                Some(r) => format!(
+                    "{} {}, {} | {:.2} ({}) | {:.3e}",
+                    crate::formulation_label(&r.formulation),
+                    r.kernel,
+                    r.resolution,
+                    r.wall_seconds,
+                    r.threads,
+                    r.error
+                ),
+                None => "none of the measured runs | — | —".into(),
+            };
+            // A `|` inside a cell would end it: the error names use |…| for absolute values.
+            let name = p.error_name.replace('|', "\\|");
+            s.push_str(&format!("| {} | {name} ≤ {t} | {cell} |\n", p.name));
+        }
+    }
+    s
 }
 
 /// The markdown table.
@@ -491,6 +551,7 @@ pub fn markdown(rows: &[Row], skipped: &[String], command: &str) -> String {
     );
     for r in rows {
         let other = match &r.failure {
+            Some(f) if r.not_applicable => format!("n/a: {f}"),
             Some(f) => format!("not measured: {f}"),
             None => r
                 .metrics

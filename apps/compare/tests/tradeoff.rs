@@ -2,7 +2,9 @@
 //! against its exact or reference answer, the table and the Pareto plots are written, and a
 //! second invocation reuses the cached runs.
 
-use compare::tradeoff::{Metric, TradeoffOptions, markdown, pareto_plot, problems, run_tradeoff};
+use compare::tradeoff::{
+    Metric, TradeoffOptions, markdown, pareto_plot, problems, recommendations, run_tradeoff,
+};
 use std::path::PathBuf;
 
 fn scene_dir() -> PathBuf {
@@ -99,6 +101,36 @@ fn ladders_measure_every_problem_and_reuse_their_runs() {
         let png = out.join(format!("pareto-{}.png", p.name));
         pareto_plot(&rows, p, &png).unwrap();
         assert!(std::fs::metadata(&png).unwrap().len() > 1000);
+    }
+
+    // The recommendation table: one row per problem and target; a target that no run
+    // reaches says so (the water–air tube at 250 + 15 is 25–32 % off, its targets are 10 %
+    // and 3 %), one that is reached names the cheapest run under it (the Sedov targets 5 %
+    // and 2 %: the 24² runs are measured above, each row must then name a run or "none").
+    let rec = recommendations(&rows, &list);
+    let n_targets: usize = list.iter().map(|p| p.targets.len()).sum();
+    assert_eq!(rec.lines().count(), 2 + n_targets, "{rec}");
+    assert!(
+        rec.contains("| water-air-tube | \\|p̄ − p*\\|/p* ≤ 0.1 | none of the measured runs |"),
+        "{rec}"
+    );
+    // Sedov at 24²: each target row names the cheapest run under it, if any.
+    for t in [0.05, 0.02] {
+        let best = rows
+            .iter()
+            .filter(|r| r.problem == "sedov-2d" && r.error <= t)
+            .min_by(|a, b| a.wall_seconds.total_cmp(&b.wall_seconds));
+        let row = rec
+            .lines()
+            .find(|l| l.starts_with(&format!("| sedov-2d | \\|R_peak − R_s\\|/R_s ≤ {t} |")))
+            .unwrap();
+        match best {
+            Some(r) => assert!(
+                row.contains(&format!("{}, {}", r.kernel, r.resolution)),
+                "{row}"
+            ),
+            None => assert!(row.contains("none"), "{row}"),
+        }
     }
 
     // A second invocation reads the cached runs: the same rows, wall times included.

@@ -1019,15 +1019,17 @@ where
                 .filter(|e| e.is_finite())
                 .fold(0.0, f64::max);
         for i in 0..self.n_real {
+            let material = || {
+                self.materials
+                    .name(p.material()[i])
+                    .unwrap_or("?")
+                    .to_string()
+            };
             let bad = |field: &'static str, value: f64| HydroError::NonFinite {
                 field,
                 index: i,
                 id: p.id()[i],
-                material: self
-                    .materials
-                    .name(p.material()[i])
-                    .unwrap_or("?")
-                    .to_string(),
+                material: material(),
                 value,
             };
             if let Some(x) = p.pos()[i].iter().find(|x| !x.is_finite()) {
@@ -1047,11 +1049,7 @@ where
                 return Err(self.hydro_err(HydroError::NegativeEnergy {
                     index: i,
                     id: p.id()[i],
-                    material: self
-                        .materials
-                        .name(p.material()[i])
-                        .unwrap_or("?")
-                        .to_string(),
+                    material: material(),
                     value: p.u()[i],
                 }));
             }
