@@ -499,7 +499,6 @@ pub fn pareto_plot(rows: &[Row], problem: &Problem, path: &Path) -> Result<(), s
         y_label: problem.error_name.into(),
         log_x: true,
         log_y: true,
-        ..Default::default()
     };
     plot_scatter(path, &series, &opts)
 }
