@@ -197,6 +197,18 @@ pub fn render_time_series_with_reference(
     reference: Option<Series<'_>>,
     opts: &PlotOptions,
 ) -> Result<RgbImage, IoError> {
+    let lead = reference.map(|r| Item::Line(r, REFERENCE_COLOUR));
+    draw_series(series, lead, opts, |s, k| Item::Line(s, series_colour(k)))
+}
+
+/// Check and draw `series` (at least one, all finite), each as `item(series, index)`, after
+/// an optional `lead` item drawn first (a reference curve).
+fn draw_series<'a>(
+    series: &[Series<'a>],
+    lead: Option<Item<'a>>,
+    opts: &PlotOptions,
+    item: impl Fn(Series<'a>, usize) -> Item<'a>,
+) -> Result<RgbImage, IoError> {
     if series.is_empty() {
         return Err(IoError::invalid(
             "series",
@@ -205,16 +217,15 @@ pub fn render_time_series_with_reference(
     }
     let mut all = Vec::new();
     let mut items = Vec::new();
-    if let Some(r) = reference {
-        check_finite(r.points, r.label)?;
-        all.extend_from_slice(r.points);
-        items.push(Item::Line(r, REFERENCE_COLOUR));
-    }
-    for (k, s) in series.iter().enumerate() {
+    let lead_series = lead.as_ref().map(|i| match i {
+        Item::Line(s, _) | Item::Points(s, _) | Item::Marked(s, _, _) => *s,
+    });
+    for s in lead_series.iter().chain(series.iter()) {
         check_finite(s.points, s.label)?;
         all.extend_from_slice(s.points);
-        items.push(Item::Line(*s, series_colour(k)));
     }
+    items.extend(lead);
+    items.extend(series.iter().enumerate().map(|(k, s)| item(*s, k)));
     draw(opts, &all, &items)
 }
 
@@ -243,20 +254,9 @@ fn check_finite(points: &[(f64, f64)], label: &str) -> Result<(), IoError> {
 /// A scatter of named point sets, each drawn as markers joined by a thin line (e.g. a
 /// resolution ladder on an error-against-cost plot; `log_x`/`log_y` for log–log).
 pub fn render_scatter(series: &[Series<'_>], opts: &PlotOptions) -> Result<RgbImage, IoError> {
-    if series.is_empty() {
-        return Err(IoError::invalid(
-            "series",
-            "empty; need at least one series",
-        ));
-    }
-    let mut all = Vec::new();
-    let mut items = Vec::new();
-    for (k, s) in series.iter().enumerate() {
-        check_finite(s.points, s.label)?;
-        all.extend_from_slice(s.points);
-        items.push(Item::Marked(*s, series_colour(k), k));
-    }
-    draw(opts, &all, &items)
+    draw_series(series, None, opts, |s, k| {
+        Item::Marked(s, series_colour(k), k)
+    })
 }
 
 /// Write [`render_scatter`] as a PNG (atomically).
@@ -739,6 +739,62 @@ mod tests {
         )
         .unwrap_err();
         assert!(err.to_string().contains("series `nan` point 0"), "{err}");
+    }
+
+    #[test]
+    fn log_log_scatter_draws_every_series_and_checks_its_input() {
+        // Three ladders on a log-log error-against-cost plot; a zero error cannot be placed
+        // on the log axis and is left out, a NaN is an error naming the series and point.
+        let ladders: Vec<Vec<(f64, f64)>> = (1..=3)
+            .map(|k| {
+                (0..4)
+                    .map(|i| (0.1 * 4f64.powi(i), 0.02 * k as f64 / 2f64.powi(i)))
+                    .collect()
+            })
+            .collect();
+        let mut with_zero = ladders[2].clone();
+        with_zero.push((10.0, 0.0));
+        let series: Vec<Series<'_>> = [("SPH", &ladders[0]), ("PSPH", &ladders[1])]
+            .into_iter()
+            .map(|(label, p)| Series { label, points: p })
+            .chain(std::iter::once(Series {
+                label: "FSISPH",
+                points: &with_zero,
+            }))
+            .collect();
+        let opts = PlotOptions {
+            width: 600,
+            height: 400,
+            log_x: true,
+            log_y: true,
+            ..Default::default()
+        };
+        let img = render_scatter(&series, &opts).unwrap();
+        for k in 0..3 {
+            assert!(count(&img, series_colour(k)) > 50, "series {k}");
+        }
+        let bad = [(1.0, f64::NAN)];
+        let e = render_scatter(
+            &[Series {
+                label: "broken",
+                points: &bad,
+            }],
+            &opts,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("series `broken` point 0"), "{e}");
+        // A log axis needs a positive range.
+        let e = render_scatter(
+            &series,
+            &PlotOptions {
+                x_range: Some((0.0, 10.0)),
+                ..opts.clone()
+            },
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("x_range"), "{e}");
     }
 
     #[test]
