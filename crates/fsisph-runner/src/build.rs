@@ -49,9 +49,20 @@ pub fn build_materials(scene: &Scene, file: &str) -> Result<Materials, RunError>
             DensityName::Summation => DensityUpdate::Summation,
             DensityName::Continuity => DensityUpdate::Continuity,
         };
+        // Validated with the scene (`materials.k.strength`); built again here.
+        let strength = m
+            .strength
+            .as_ref()
+            .map(|spec| spec.build())
+            .transpose()
+            .map_err(|e| RunError::Setup {
+                file: file.to_string(),
+                key: format!("materials.{k}.strength"),
+                message: e.to_string(),
+            })?;
         let material = Material {
             eos,
-            strength: None,
+            strength,
             density,
         };
         materials
@@ -392,6 +403,12 @@ where
             build_domain::<D>(scene),
         ),
     };
+    let mut particles = particles;
+    // Stress fields exist only when a material is solid (spec §6): a fluid scene allocates
+    // none and runs no strength code.
+    if materials.iter().any(|(_, _, m)| m.is_solid()) {
+        particles.enable_strength();
+    }
     let mut sim = Simulation::new(
         particles,
         materials,

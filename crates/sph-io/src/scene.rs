@@ -43,6 +43,7 @@ pub use overrides::{apply_override, apply_overrides, parse_override_value};
 
 use serde::{Deserialize, Serialize};
 use sph_eos::EosSpec;
+use sph_strength::StrengthSpec;
 use sph_kernels::KernelKind;
 use std::fmt;
 use std::path::Path;
@@ -678,6 +679,11 @@ pub struct MaterialSpec {
     /// Density update (default `summation`).
     #[serde(default)]
     pub density: DensityName,
+    /// Strength model (docs/strength.md): absent or `{ type = "none" }` for a fluid,
+    /// `elastic-plastic` or `library` for a solid, whose particles then carry deviatoric
+    /// stress (FSISPH only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub strength: Option<StrengthSpec>,
 }
 
 /// A region's shape.

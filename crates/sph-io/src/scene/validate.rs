@@ -1,7 +1,7 @@
 //! The physics checks of [`Scene::validate`]: every problem is collected, none stops the pass.
 
 use super::{
-    BoundarySpec, ExactSpec, Issue, LatticeKind, RENDER_FIELDS, Scene, SetupSpec, ShapeSpec,
+    BoundarySpec, ExactSpec, FormulationName, Issue, LatticeKind, RENDER_FIELDS, Scene, SetupSpec, ShapeSpec,
     SourceSpec,
 };
 use sph_eos::EosRegistry;
@@ -171,6 +171,23 @@ pub(super) fn validate(s: &Scene) -> Vec<Issue> {
             && let Err(e) = registry.build_spec(&m.eos)
         {
             c.push(format!("materials.{k}.eos"), e.to_string());
+        }
+        if let Some(spec) = &m.strength {
+            match spec.build() {
+                Err(e) => c.push(format!("materials.{k}.strength"), e.to_string()),
+                // Classic SPH and PSPH carry no deviatoric stress here: running a solid
+                // with them would silently treat it as a fluid.
+                Ok(model) if model.is_solid() && s.scene.formulation != FormulationName::Fsisph => {
+                    c.push(
+                        format!("materials.{k}.strength"),
+                        format!(
+                            "a solid needs scene.formulation = \"fsisph\" (this scene runs \"{}\", which has no deviatoric stress)",
+                            s.scene.formulation.as_str()
+                        ),
+                    )
+                }
+                Ok(_) => {}
+            }
         }
     }
 
