@@ -253,6 +253,10 @@ pub trait Formulation<const D: usize>: Send + Sync {
     /// gradient of the viscosity), flattened, for bitwise-identical restarts.
     fn save_state(&self) -> Vec<f64>;
 
+    /// Heap bytes held by the formulation's own per-particle and per-pair arrays
+    /// (capacities; the memory accounting of docs/performance.md).
+    fn memory_bytes(&self) -> usize;
+
     /// Restore what [`Formulation::save_state`] returned (an empty slice resets to the state of
     /// a fresh formulation).
     fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError>;
@@ -335,6 +339,9 @@ impl<const D: usize> Formulation<D> for Box<dyn Formulation<D>> {
     }
     fn save_state(&self) -> Vec<f64> {
         (**self).save_state()
+    }
+    fn memory_bytes(&self) -> usize {
+        (**self).memory_bytes()
     }
     fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError> {
         (**self).restore_state(data)

@@ -52,8 +52,8 @@ pub use fsisph::interface::{
     InterfaceState, InterfaceVelocity, ModulusWeighted, NoSlip, SideStress, Slip,
 };
 pub use fsisph::{
-    DensityDiffusion, EnergyPartition, Fsisph, FsisphConfig, InterfaceConditions, InterfaceStress,
-    PairCondition, ViscosityReduction,
+    DensityDiffusion, EnergyPartition, Fsisph, FsisphConfig, INTERFACE_CODE, InterfaceConditions,
+    InterfaceStress, PairCondition, STRENGTH_CODE, ViscosityReduction,
 };
 pub use material::{DensityUpdate, Material, Materials, check_finite, evaluate_eos};
 pub use psph::{Psph, PsphConfig};

@@ -227,6 +227,17 @@ where
         "psph"
     }
 
+    fn memory_bytes(&self) -> usize {
+        let t = std::mem::size_of::<Tensor<D>>();
+        8 * (self.gm1.capacity()
+            + self.p_bar.capacity()
+            + self.corr.capacity()
+            + self.balsara.capacity()
+            + self.inv_h.capacity())
+            + t * (self.grad_v_lag.capacity() + self.grad_v_next.capacity())
+            + self.cache.bytes()
+    }
+
     fn kernel_extent(&self) -> f64 {
         self.kernel.extent()
     }

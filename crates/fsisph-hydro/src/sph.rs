@@ -448,6 +448,10 @@ where
         "sph"
     }
 
+    fn memory_bytes(&self) -> usize {
+        ClassicSph::memory_bytes(self)
+    }
+
     fn kernel_extent(&self) -> f64 {
         self.kernel.extent()
     }

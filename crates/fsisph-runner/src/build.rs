@@ -387,6 +387,21 @@ where
     Dim<D>: Dimension<D>,
     KernelKind: Kernel<D>,
 {
+    build_simulation_with(scene, file, |_| {})
+}
+
+/// [`build_simulation`] with `edit` applied to the initial particles before the simulation
+/// is assembled (e.g. a velocity field a scene file cannot express, as the step-cost
+/// example's perturbation).
+pub fn build_simulation_with<const D: usize>(
+    scene: &Scene,
+    file: &str,
+    edit: impl FnOnce(&mut Particles<D>),
+) -> Result<Sim<D>, RunError>
+where
+    Dim<D>: Dimension<D>,
+    KernelKind: Kernel<D>,
+{
     let formulation = build_formulation::<D>(scene, file)?;
     let materials = build_materials(scene, file)?;
     let setup = resolve_setup(scene, &materials, file)?;
@@ -404,6 +419,7 @@ where
         ),
     };
     let mut particles = particles;
+    edit(&mut particles);
     // Stress fields exist only when a material is solid (spec §6): a fluid scene allocates
     // none and runs no strength code.
     if materials.iter().any(|(_, _, m)| m.is_solid()) {
@@ -424,10 +440,11 @@ where
     })?;
     add_boundaries(&mut sim, scene, file)?;
     if let Some(g) = &scene.gravity {
-        sim.add_body_force(Box::new(ConstantGravity::<D> { g: vec_d(&g.g) }));
+        sim.add_body_force(Box::new(ConstantGravity::<D> { g: vec_d(&g.g) }))
+            .map_err(|e| not_compiled(file, "gravity", e))?;
     }
     if let Some(s) = &setup {
-        add_setup_packages(&mut sim, scene, s);
+        add_setup_packages(&mut sim, scene, s, file)?;
     }
     Ok(sim)
 }
@@ -565,7 +582,12 @@ where
 /// Walls, inflow, outflow and gravity of a `[setup]`. Buffers are one support radius (the
 /// largest h of the set-up × the kernel extent), so particles next to an open plane keep a
 /// full kernel of neighbours.
-fn add_setup_packages<const D: usize>(sim: &mut Sim<D>, scene: &Scene, s: &ResolvedSetup)
+fn add_setup_packages<const D: usize>(
+    sim: &mut Sim<D>,
+    scene: &Scene,
+    s: &ResolvedSetup,
+    file: &str,
+) -> Result<(), RunError>
 where
     Dim<D>: Dimension<D>,
     KernelKind: Kernel<D>,
@@ -619,6 +641,17 @@ where
         });
     }
     if let Some(g) = &setup.gravity {
-        sim.add_body_force(Box::new(ConstantGravity::<D> { g: from_2d(g) }));
+        sim.add_body_force(Box::new(ConstantGravity::<D> { g: from_2d(g) }))
+            .map_err(|e| not_compiled(file, "setup", e))?;
+    }
+    Ok(())
+}
+
+/// A scene key whose physics this build left out (cargo features of fsisph-runner).
+fn not_compiled(file: &str, key: &str, e: sph_integrators::IntegratorError) -> RunError {
+    RunError::Setup {
+        file: file.to_string(),
+        key: key.to_string(),
+        message: format!("{e}; rebuild with the default features"),
     }
 }

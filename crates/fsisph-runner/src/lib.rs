@@ -79,8 +79,8 @@ mod scenes;
 mod setup;
 
 pub use build::{
-    Sim, build_domain, build_materials, build_particles, build_simulation, integrator_config,
-    scene_domain,
+    Sim, build_domain, build_materials, build_particles, build_simulation, build_simulation_with,
+    integrator_config, scene_domain,
 };
 pub use diagnostics::{ProblemDiagnostics, write_diagnostics_csv};
 pub use error::RunError;

@@ -59,7 +59,12 @@ velocity = [-{A}]
 
 /// Projection of the velocity on the fundamental mode sin(2πx) of the periodic bar.
 fn fundamental(x: &[f64], v: &[f64]) -> f64 {
-    x.iter().zip(v).map(|(x, v)| v * (TAU * x).sin()).sum::<f64>() * 2.0 / x.len() as f64
+    x.iter()
+        .zip(v)
+        .map(|(x, v)| v * (TAU * x).sin())
+        .sum::<f64>()
+        * 2.0
+        / x.len() as f64
 }
 
 fn run_bar(strength: &str, end_time: f64, tag: &str) -> (f64, f64) {
@@ -123,7 +128,9 @@ fn an_elastic_bar_rings_at_the_longitudinal_wave_speed() {
 }
 
 fn parse_err(text: String) -> String {
-    let e = SceneSource::new("bar.toml", text, vec![]).parse().unwrap_err();
+    let e = SceneSource::new("bar.toml", text, vec![])
+        .parse()
+        .unwrap_err();
     let m = e.to_string();
     assert!(!m.contains('\n'), "not one line: {m}");
     m

@@ -44,6 +44,6 @@ mod simulation;
 
 pub use packages::{BodyForce, ConstantGravity, Inflow, Outflow, ReflectingWall, WallSide};
 pub use simulation::{
-    IntegratorConfig, IntegratorError, IntegratorKind, IntegratorState, PhaseTimes, Simulation,
-    StepInfo,
+    BODY_FORCES, IntegratorConfig, IntegratorError, IntegratorKind, IntegratorState, PhaseTimes,
+    STRENGTH, Simulation, StepInfo,
 };

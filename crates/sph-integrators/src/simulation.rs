@@ -72,6 +72,13 @@ impl Default for IntegratorConfig {
     }
 }
 
+/// True when body forces (gravity) are compiled in: cargo feature `body-forces` (default).
+pub const BODY_FORCES: bool = cfg!(feature = "body-forces");
+
+/// True when the stress update of solids is compiled in: cargo feature `strength` (default),
+/// which also turns on fsisph-hydro's strength code.
+pub const STRENGTH: bool = cfg!(feature = "strength");
+
 /// Errors of the driver.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum IntegratorError {
@@ -112,6 +119,16 @@ pub enum IntegratorError {
         reason: &'static str,
         /// Particle.
         particle: usize,
+    },
+    /// The scene asks for physics this build was compiled without.
+    #[error(
+        "{what} are not compiled into this build (cargo feature `{feature}` of sph-integrators is off)"
+    )]
+    NotCompiled {
+        /// What was asked for.
+        what: &'static str,
+        /// The cargo feature that compiles it in.
+        feature: &'static str,
     },
     /// A configuration value is out of range.
     #[error("`{key}` = {value} is outside the allowed range {allowed}")]
@@ -477,9 +494,17 @@ where
         }
     }
 
-    /// Add a body force.
-    pub fn add_body_force(&mut self, force: Box<dyn BodyForce<D>>) {
+    /// Add a body force. Fails with [`IntegratorError::NotCompiled`] when the crate was
+    /// built without its `body-forces` feature (the force loop is then compiled out).
+    pub fn add_body_force(&mut self, force: Box<dyn BodyForce<D>>) -> Result<(), IntegratorError> {
+        if !BODY_FORCES {
+            return Err(IntegratorError::NotCompiled {
+                what: "body forces (gravity)",
+                feature: "body-forces",
+            });
+        }
         self.forces.push(force);
+        Ok(())
     }
 
     /// Simulation time.
@@ -779,7 +804,8 @@ where
         let r = self.formulation.evaluate(&system!(self), &self.thermo, out);
         self.times.evaluate += t.elapsed().as_secs_f64();
         r.map_err(|e| self.hydro_err(e))?;
-        for f in &self.forces {
+        // `BODY_FORCES` is a constant: without the feature this loop is not in the binary.
+        for f in self.forces.iter().filter(|_| BODY_FORCES) {
             f.add_acceleration(&self.particles, self.state.time, &mut out.dvdt);
         }
         self.constrain(out);
@@ -1101,7 +1127,10 @@ where
         f.h[..n].copy_from_slice(&d.h_ideal);
         // Deviatoric stress (spec §6): S ← S⁰ + Δt Ṡ, the 3-D trace removed, then von Mises
         // radial return with the material's μ and Y at the new state. Fluids keep S = 0.
-        if let (Some(rate), Some(s_out), Some(eps_out), Some(s0), Some(eps0)) = (
+        // Without the `strength` feature the formulations reject solids and this block is
+        // compiled out (`STRENGTH` is a constant).
+        if let (true, Some(rate), Some(s_out), Some(eps_out), Some(s0), Some(eps0)) = (
+            STRENGTH,
             d.dsdt.as_ref(),
             f.stress,
             f.plastic_strain,

@@ -43,8 +43,8 @@ pub use overrides::{apply_override, apply_overrides, parse_override_value};
 
 use serde::{Deserialize, Serialize};
 use sph_eos::EosSpec;
-use sph_strength::StrengthSpec;
 use sph_kernels::KernelKind;
+use sph_strength::StrengthSpec;
 use std::fmt;
 use std::path::Path;
 use thiserror::Error;

@@ -86,6 +86,12 @@ pub struct Fsisph<const D: usize, K, Q> {
     inv_h: Vec<f64>,
 }
 
+/// FSISPH's strength code is compiled in (cargo feature `strength`, default).
+pub const STRENGTH_CODE: bool = cfg!(feature = "strength");
+
+/// FSISPH's material-interface code is compiled in (cargo feature `interface`, default).
+pub const INTERFACE_CODE: bool = cfg!(feature = "interface");
+
 /// A pair's accelerations, interface velocities, diffusion and consistent work of i.
 struct PairCore<const D: usize> {
     pa: PairAccel<D>,
@@ -244,7 +250,32 @@ where
             self.conditions[b * n + a] = pc.condition;
         }
         self.solid = sys.materials.iter().map(|(_, _, m)| m.is_solid()).collect();
+        if !STRENGTH_CODE
+            && let Some((_, name, _)) = sys.materials.iter().find(|(_, _, m)| m.is_solid())
+        {
+            return Err(HydroError::UnsupportedMaterial {
+                formulation: "fsisph",
+                material: name.to_string(),
+                reason: "it is solid, and this build has no strength code (cargo feature \
+                         `strength` is off)"
+                    .into(),
+            });
+        }
         Ok(())
+    }
+
+    /// Strength work is on: the build has it (a constant, so without the feature the
+    /// branches it guards are compiled out) and the scene has a solid with stress fields.
+    #[inline(always)]
+    fn strength_on(&self) -> bool {
+        STRENGTH_CODE && self.strength
+    }
+
+    /// Interface work is on: the build has it (constant) and the particles span more than
+    /// one material.
+    #[inline(always)]
+    fn multi_on(&self) -> bool {
+        INTERFACE_CODE && self.multi
     }
 
     /// Pressure of i and j linearly reconstructed to the pair mid-point with the lagged
@@ -291,7 +322,9 @@ where
         } else {
             thermo.pressure[k].max(self.config.interface_pmin)
         };
-        let s = if self.strength && self.solid[mk] && (same || !self.config.zero_interface_deviator)
+        let s = if self.strength_on()
+            && self.solid[mk]
+            && (same || !self.config.zero_interface_deviator)
         {
             part.stress().map(|s| s[k])
         } else {
@@ -467,7 +500,7 @@ where
             }
             _ => None,
         };
-        let interface = !same && self.multi && method != InterfaceMethod::None;
+        let interface = !same && self.multi_on() && method != InterfaceMethod::None;
         if !interface && stab.is_none() {
             // Same material: the mean velocity (paper §III-B); f_ij → 1.
             let m = (vi + vj) * 0.5;
@@ -681,6 +714,26 @@ where
         "fsisph"
     }
 
+    fn memory_bytes(&self) -> usize {
+        let (t, v) = (
+            std::mem::size_of::<Tensor<D>>(),
+            std::mem::size_of::<Vector<D>>(),
+        );
+        8 * (self.modulus.capacity()
+            + self.shear.capacity()
+            + self.balsara.capacity()
+            + self.smooth_lag.capacity()
+            + self.smooth_next.capacity()
+            + self.inv_h.capacity())
+            + t * (self.grad_v_lag.capacity() + self.grad_v_next.capacity())
+            + v * (self.normal_lag.capacity()
+                + self.normal_next.capacity()
+                + self.grad_p_lag.capacity()
+                + self.grad_p_next.capacity()
+                + self.v_loop.capacity())
+            + self.cache.bytes()
+    }
+
     fn kernel_extent(&self) -> f64 {
         self.kernel.extent()
     }
@@ -745,6 +798,19 @@ where
         }
         let first = mat[..n_real].first().copied();
         self.multi = mat[..n_real].iter().any(|&m| Some(m) != first);
+        if self.multi && !INTERFACE_CODE {
+            let other = mat[..n_real].iter().find(|&&m| Some(m) != first);
+            let name = other
+                .and_then(|&m| sys.materials.iter().find(|(id, _, _)| *id == m))
+                .map_or_else(String::new, |(_, name, _)| name.to_string());
+            return Err(HydroError::UnsupportedMaterial {
+                formulation: "fsisph",
+                material: name,
+                reason: "a second material needs the interface code, and this build has none \
+                         (cargo feature `interface` is off)"
+                    .into(),
+            });
+        }
         // Size the lagged fields to the current particles (ghosts as owner copies) without
         // promoting: promotion happens at the start of `evaluate`, so the passes before it see
         // exactly what the last evaluation used, however often these fields are refreshed.
@@ -802,8 +868,8 @@ where
             config::DensityDiffusion::Conservative { coefficient } => coefficient,
             _ => 0.0,
         };
-        let multi = this.multi;
-        let strength = this.strength;
+        let multi = this.multi_on();
+        let strength = this.strength_on();
         let smooth = multi && this.config.viscosity_reduction == ViscosityReduction::Ramped;
         let need_gp = this.need_grad_p();
         // One particle's pair loop; with `cache`, also the pieces the compatible pass needs

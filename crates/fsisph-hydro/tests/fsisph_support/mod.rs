@@ -152,6 +152,9 @@ where
     fn save_state(&self) -> Vec<f64> {
         delegate!(self, f => f.save_state())
     }
+    fn memory_bytes(&self) -> usize {
+        delegate!(self, f => Formulation::memory_bytes(f))
+    }
     fn restore_state(&mut self, data: &[f64]) -> Result<(), fsisph_hydro::HydroError> {
         delegate!(self, f => f.restore_state(data))
     }

@@ -1,8 +1,8 @@
 //! The physics checks of [`Scene::validate`]: every problem is collected, none stops the pass.
 
 use super::{
-    BoundarySpec, ExactSpec, FormulationName, Issue, LatticeKind, RENDER_FIELDS, Scene, SetupSpec, ShapeSpec,
-    SourceSpec,
+    BoundarySpec, ExactSpec, FormulationName, Issue, LatticeKind, RENDER_FIELDS, Scene, SetupSpec,
+    ShapeSpec, SourceSpec,
 };
 use sph_eos::EosRegistry;
 use std::collections::BTreeSet;
