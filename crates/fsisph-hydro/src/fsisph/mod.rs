@@ -278,6 +278,15 @@ where
         INTERFACE_CODE && self.multi
     }
 
+    /// The pair loops run their full instantiation (`FULL = true`: interface and strength
+    /// paths) only when the scene needs one of them; one fluid material gets the lean one,
+    /// so it executes what a build without those features executes (docs/performance.md,
+    /// "Model only what a scene requires").
+    #[inline(always)]
+    fn full_physics(&self) -> bool {
+        self.multi_on() || self.strength_on()
+    }
+
     /// Pressure of i and j linearly reconstructed to the pair mid-point with the lagged
     /// pressure gradient and a van Leer limiter (spec §1.5g). Symmetric under i ↔ j.
     #[inline(always)]
@@ -308,7 +317,7 @@ where
     }
 
     #[inline(always)]
-    fn side(
+    fn side<const FULL: bool>(
         &self,
         sys: &HydroSystem<'_, D>,
         thermo: &Thermo,
@@ -322,7 +331,8 @@ where
         } else {
             thermo.pressure[k].max(self.config.interface_pmin)
         };
-        let s = if self.strength_on()
+        let s = if FULL
+            && self.strength_on()
             && self.solid[mk]
             && (same || !self.config.zero_interface_deviator)
         {
@@ -369,9 +379,11 @@ where
         }
     }
 
-    /// Accelerations a_i, a_j of eq. 8 for one pair.
+    /// Accelerations a_i, a_j of eq. 8 for one pair. `FULL = false` is the lean
+    /// instantiation for one fluid material (see [`Self::full_physics`]): every pair is
+    /// same-material and stress-free, so the interface and strength branches are not in it.
     #[inline(always)]
-    fn accel(
+    fn accel<const FULL: bool>(
         &self,
         sys: &HydroSystem<'_, D>,
         thermo: &Thermo,
@@ -382,7 +394,7 @@ where
         let (rho, vel, h, mat) = (part.rho(), part.vel(), part.h(), part.material());
         let j = p.j;
         let (mi, mj) = (mat[i].index(), mat[j].index());
-        let same = mi == mj;
+        let same = !FULL || mi == mj;
         let cond = if same {
             ConditionKind::NoSlip
         } else {
@@ -411,8 +423,8 @@ where
         if !same && pi > 0.0 && InterfaceCondition::<D>::slips(&cond) {
             pi *= self.reduction(i, j, &v_ij);
         }
-        let mut si = self.side(sys, thermo, i, same);
-        let mut sj = self.side(sys, thermo, j, same);
+        let mut si = self.side::<FULL>(sys, thermo, i, same);
+        let mut sj = self.side::<FULL>(sys, thermo, j, same);
         if !same && self.config.interface_stress == InterfaceStress::Averaged {
             let r_hat = p.r_ij * p.inv_r;
             let pair = self.stress_pair(sys, i, j, &r_hat);
@@ -479,7 +491,7 @@ where
     /// Interface velocities (v*_i, v*_j) of a pair from the velocity field `vl`.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn interface_velocities(
+    fn interface_velocities<const FULL: bool>(
         &self,
         sys: &HydroSystem<'_, D>,
         thermo: &Thermo,
@@ -500,7 +512,7 @@ where
             }
             _ => None,
         };
-        let interface = !same && self.multi_on() && method != InterfaceMethod::None;
+        let interface = FULL && !same && self.multi_on() && method != InterfaceMethod::None;
         if !interface && stab.is_none() {
             // Same material: the mean velocity (paper §III-B); f_ij → 1.
             let m = (vi + vj) * 0.5;
@@ -586,7 +598,7 @@ where
     /// the interface velocities, the energy diffusion `d` and i's consistent work
     /// e_i = −2 a_i·(v_i − v*_i) (eq. 12, sign corrected).
     #[inline(always)]
-    fn pair_core(
+    fn pair_core<const FULL: bool>(
         &self,
         sys: &HydroSystem<'_, D>,
         thermo: &Thermo,
@@ -594,8 +606,8 @@ where
         p: &Pair<D>,
         vl: &[Vector<D>],
     ) -> PairCore<D> {
-        let pa = self.accel(sys, thermo, i, p);
-        let (vsi, vsj) = self.interface_velocities(sys, thermo, i, p, vl, pa.same, pa.cond);
+        let pa = self.accel::<FULL>(sys, thermo, i, p);
+        let (vsi, vsj) = self.interface_velocities::<FULL>(sys, thermo, i, p, vl, pa.same, pa.cond);
         let d = if pa.same {
             self.energy_diffusion(sys, thermo, i, p, vl)
         } else {
@@ -840,6 +852,7 @@ where
             part.h(),
             part.material(),
         );
+        let full = self.full_physics();
         // Paper eq. 10: v^½ = v + v̇ Δt/2 from a first acceleration pass.
         if self.config.half_step_velocity {
             let this = &*self;
@@ -848,7 +861,11 @@ where
                 .map(|i| {
                     let mut dv = Vector::<D>::zeros();
                     geo.for_each_pair(i, |p| {
-                        let pa = this.accel(sys, thermo, i, p);
+                        let pa = if full {
+                            this.accel::<true>(sys, thermo, i, p)
+                        } else {
+                            this.accel::<false>(sys, thermo, i, p)
+                        };
                         dv += (pa.a_i + pa.a_j) * mass[p.j];
                     });
                     dv
@@ -874,69 +891,82 @@ where
         let need_gp = this.need_grad_p();
         // One particle's pair loop; with `cache`, also the pieces the compatible pass needs
         // (the same expressions as `compatible_pieces`, hence the same bits).
-        let body = |i: usize, mut cache: Option<&mut Vec<f64>>| -> Acc<D> {
-            let mut acc = Acc::<D>::default();
-            geo.for_each_pair(i, |p| {
-                let j = p.j;
-                let core = this.pair_core(sys, thermo, i, p, vl);
-                let pa = &core.pa;
-                acc.dv += (pa.a_i + pa.a_j) * mass[j];
-                let dvi = vl[i] - core.vsi;
-                // Consistent work (eq. 12, sign corrected) plus energy diffusion (eq. 23).
-                acc.du += mass[j] * (core.e_i + core.d);
-                if let Some(c) = cache.as_deref_mut() {
-                    c.extend_from_slice((-(pa.a_i + pa.a_j)).as_slice());
-                    c.extend_from_slice(&this.compatible_pieces(i, j, &core, vl));
-                }
-                let vol_j = mass[j] / rho[j];
-                acc.div += vol_j * dvi.dot(&p.grad_i);
-                if pa.same && cd > 0.0 {
-                    // Paper eq. 22.
-                    let hb = 0.5 * (h[i] + h[j]);
-                    let cb = 0.5 * (thermo.sound_speed[i] + thermo.sound_speed[j]);
-                    let gbar = (p.grad_i + p.grad_j) * 0.5;
-                    acc.drho_diff -= cd * mass[j] * (rho[j] - rho[i]) * cb * hb * p.r_ij.dot(&gbar)
-                        / (rho[j] * (p.r * p.r + DIFF_EPS2 * hb * hb));
-                }
-                let v_ij = vel[i] - vel[j];
-                acc.kin.add_weighted(
-                    sys,
-                    i,
-                    p,
-                    vol_j,
-                    &(dvi * 2.0),
-                    pa.q_i,
-                    v_ij.norm_squared(),
-                    None,
-                );
-                if strength && pa.same {
-                    acc.a_loc -= (v_ij * p.grad_i.transpose()) * vol_j;
-                    acc.m_loc -= (p.r_ij * p.grad_i.transpose()) * vol_j;
-                }
-                if need_gp {
-                    acc.gp -= p.grad_i * (vol_j * (thermo.pressure[i] - thermo.pressure[j]));
-                }
-                if multi {
-                    if !pa.same {
-                        // Eq. 24 with the corrected sign: ∇W_i points towards j, so the
-                        // sum over the other material points out of i's material.
-                        acc.normal += p.grad_i * vol_j;
-                        acc.n_iface += 1;
-                    }
-                    if smooth {
-                        let (ni, nj) = (this.normal_lag[i], this.normal_lag[j]);
-                        if ni != Vector::<D>::zeros() && nj != Vector::<D>::zeros() {
-                            let s = if pa.same { 1.0 } else { -1.0 };
-                            let w = vol_j * 0.5 * (p.w_i + p.w_j);
-                            acc.sm_num += w * (s * ni.dot(&nj)).max(0.0);
-                            acc.sm_den += w;
+        // The body is instantiated twice (`FULL` true / false, see `full_physics`).
+        macro_rules! body {
+            ($full:literal) => {
+                |i: usize, mut cache: Option<&mut Vec<f64>>| -> Acc<D> {
+                    let (multi, strength, smooth) =
+                        ($full && multi, $full && strength, $full && smooth);
+                    let mut acc = Acc::<D>::default();
+                    geo.for_each_pair(i, |p| {
+                        let j = p.j;
+                        let core = this.pair_core::<$full>(sys, thermo, i, p, vl);
+                        let pa = &core.pa;
+                        acc.dv += (pa.a_i + pa.a_j) * mass[j];
+                        let dvi = vl[i] - core.vsi;
+                        // Consistent work (eq. 12, sign corrected) plus energy diffusion (eq. 23).
+                        acc.du += mass[j] * (core.e_i + core.d);
+                        if let Some(c) = cache.as_deref_mut() {
+                            c.extend_from_slice((-(pa.a_i + pa.a_j)).as_slice());
+                            c.extend_from_slice(&this.compatible_pieces(i, j, &core, vl));
                         }
-                    }
+                        let vol_j = mass[j] / rho[j];
+                        acc.div += vol_j * dvi.dot(&p.grad_i);
+                        if pa.same && cd > 0.0 {
+                            // Paper eq. 22.
+                            let hb = 0.5 * (h[i] + h[j]);
+                            let cb = 0.5 * (thermo.sound_speed[i] + thermo.sound_speed[j]);
+                            let gbar = (p.grad_i + p.grad_j) * 0.5;
+                            acc.drho_diff -=
+                                cd * mass[j] * (rho[j] - rho[i]) * cb * hb * p.r_ij.dot(&gbar)
+                                    / (rho[j] * (p.r * p.r + DIFF_EPS2 * hb * hb));
+                        }
+                        let v_ij = vel[i] - vel[j];
+                        acc.kin.add_weighted(
+                            sys,
+                            i,
+                            p,
+                            vol_j,
+                            &(dvi * 2.0),
+                            pa.q_i,
+                            v_ij.norm_squared(),
+                            None,
+                        );
+                        if strength && pa.same {
+                            acc.a_loc -= (v_ij * p.grad_i.transpose()) * vol_j;
+                            acc.m_loc -= (p.r_ij * p.grad_i.transpose()) * vol_j;
+                        }
+                        if need_gp {
+                            acc.gp -=
+                                p.grad_i * (vol_j * (thermo.pressure[i] - thermo.pressure[j]));
+                        }
+                        if multi {
+                            if !pa.same {
+                                // Eq. 24 with the corrected sign: ∇W_i points towards j, so the
+                                // sum over the other material points out of i's material.
+                                acc.normal += p.grad_i * vol_j;
+                                acc.n_iface += 1;
+                            }
+                            if smooth {
+                                let (ni, nj) = (this.normal_lag[i], this.normal_lag[j]);
+                                if ni != Vector::<D>::zeros() && nj != Vector::<D>::zeros() {
+                                    let s = if pa.same { 1.0 } else { -1.0 };
+                                    let w = vol_j * 0.5 * (p.w_i + p.w_j);
+                                    acc.sm_num += w * (s * ni.dot(&nj)).max(0.0);
+                                    acc.sm_den += w;
+                                }
+                            }
+                        }
+                    });
+                    acc
                 }
-            });
-            acc
+            };
+        }
+        let accs = if full {
+            cache.evaluate(this.config.pair_cache, n, n_real, body!(true))
+        } else {
+            cache.evaluate(this.config.pair_cache, n, n_real, body!(false))
         };
-        let accs = cache.evaluate(this.config.pair_cache, n, n_real, body);
         self.cache = cache;
         let kins: Vec<KinAcc<D>> = accs.iter().map(|a| a.kin).collect();
         finish_kinematics(sys, &self.ideal_h, &kins, |_| 1.0, out);
@@ -1028,22 +1058,31 @@ where
         // Pair work per unit mass product with the time-centred velocities:
         // m_i u̇_i + m_j u̇_j = m_i m_j v_ij^½·A_ij, A_ij = −(a_i + a_j); i's share is
         // α w + β (`partition`). Cached per pair: [A_ij, α, β].
-        self.cache.compatible(
-            &geo,
-            (sys.particles.len(), sys.n_real),
-            D + 2,
-            out,
-            |i, p, buf| {
-                let core = self.pair_core(sys, thermo, i, p, vl);
-                buf.extend_from_slice((-(core.pa.a_i + core.pa.a_j)).as_slice());
-                buf.extend_from_slice(&self.compatible_pieces(i, p.j, &core, vl));
-            },
-            |i, j, e| {
-                let a = Vector::<D>::from_column_slice(&e[..D]);
-                let work = (v_half[i] - v_half[j]).dot(&a);
-                mass[j] * (e[D] * work + e[D + 1])
-            },
-        );
+        macro_rules! pass {
+            ($full:literal) => {
+                self.cache.compatible(
+                    &geo,
+                    (sys.particles.len(), sys.n_real),
+                    D + 2,
+                    out,
+                    |i, p, buf| {
+                        let core = self.pair_core::<$full>(sys, thermo, i, p, vl);
+                        buf.extend_from_slice((-(core.pa.a_i + core.pa.a_j)).as_slice());
+                        buf.extend_from_slice(&self.compatible_pieces(i, p.j, &core, vl));
+                    },
+                    |i, j, e| {
+                        let a = Vector::<D>::from_column_slice(&e[..D]);
+                        let work = (v_half[i] - v_half[j]).dot(&a);
+                        mass[j] * (e[D] * work + e[D + 1])
+                    },
+                )
+            };
+        }
+        if self.full_physics() {
+            pass!(true)
+        } else {
+            pass!(false)
+        }
     }
 
     fn save_state(&self) -> Vec<f64> {

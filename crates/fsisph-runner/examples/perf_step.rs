@@ -3,7 +3,7 @@
 //! builder `fsisph run` uses (issue 7's performance summary; docs/performance.md).
 //!
 //! ```text
-//! cargo run --release -p fsisph-runner --example step_cost -- \
+//! cargo run --release -p fsisph-runner --example perf_step -- \
 //!     [formulation=sph|psph|fsisph] [dim=2|3] [n=PER_AXIS] [steps=S] [threads=T]
 //!     [scene=fluid|two|solid] [n_per_h=X] [preset=fsisph-hllc|fsisph-paper] [cache]
 //! ```
@@ -188,7 +188,7 @@ fn main() {
     let a = match parse_args() {
         Ok(a) => a,
         Err(e) => {
-            eprintln!("step_cost: {e}");
+            eprintln!("perf_step: {e}");
             std::process::exit(2);
         }
     };
@@ -201,7 +201,7 @@ fn main() {
         _ => run::<3>(&a, pool.current_num_threads()),
     });
     if let Err(e) = r {
-        eprintln!("step_cost: {e}");
+        eprintln!("perf_step: {e}");
         std::process::exit(1);
     }
 }
@@ -302,6 +302,7 @@ where
         .map(|(name, b)| format!("{name} {:.0}", per(*b)))
         .collect();
     let row = sim.neighbor_list().mean_row_len();
+    let builds = sim.neighbor_builds() - builds0;
     println!(
         "  memory B/particle: {}; total {:.0} ({row:.1} neighbour entries per row)",
         list.join(", "),
@@ -312,7 +313,7 @@ where
         println!("  peak resident during the steps: {h:.0} B/particle");
     }
     let mut json = format!(
-        "{{\"formulation\":\"{}\",\"dim\":{D},\"scene\":\"{}\",\"particles\":{np},\"steps\":{},\"threads\":{threads},\"n_per_h\":{},\"cache\":{},\"preset\":\"{}\",\"row_entries\":{row:.2},\"wall_s\":{wall:.6},\"init_s\":{t_init:.4},\"core_us\":{core_us:.4},\"cpu_us\":{},\"arrays_b_per_particle\":{:.1},\"peak_rss_b_per_particle\":{},\"load\":\"{load}\",\"strength_code\":{},\"interface_code\":{},\"body_forces\":{}",
+        "{{\"formulation\":\"{}\",\"dim\":{D},\"scene\":\"{}\",\"particles\":{np},\"steps\":{},\"threads\":{threads},\"n_per_h\":{},\"cache\":{},\"preset\":\"{}\",\"row_entries\":{row:.2},\"neighbour_builds\":{builds},\"wall_s\":{wall:.6},\"init_s\":{t_init:.4},\"core_us\":{core_us:.4},\"cpu_us\":{},\"arrays_b_per_particle\":{:.1},\"peak_rss_b_per_particle\":{},\"load\":\"{load}\",\"strength_code\":{},\"interface_code\":{},\"body_forces\":{}",
         a.formulation,
         a.scene,
         a.steps,

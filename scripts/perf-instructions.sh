@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Load-independent half of the "model only what a scene requires" benchmark: instructions
+# executed per particle-step (valgrind callgrind's Ir, exact and repeatable, unlike time on a
+# shared machine), for a fluid scene with the optional physics compiled in and out, and for
+# FSISPH on one material against two. Steps are isolated by difference: Ir(1 + S steps) −
+# Ir(1 step) = S steps, so initialisation and start-up cancel.
+#   scripts/perf-instructions.sh [N] [S]     (needs valgrind; prints a Markdown table)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+N=${1:-48}
+S=${2:-4}
+BIN=target/perf-bin
+mkdir -p "$BIN"
+cargo build --release -p fsisph-runner --example perf_step --no-default-features
+cp target/release/examples/perf_step "$BIN/perf_step-min"
+cargo build --release -p fsisph-runner --example perf_step
+cp target/release/examples/perf_step "$BIN/perf_step-full"
+ir() { # binary, then perf_step arguments: instructions of the whole process
+  valgrind --tool=callgrind --callgrind-out-file=/dev/null "$BIN/$1" "${@:2}" 2>&1 \
+    | sed -n 's/^==[0-9]*== Collected : //p'
+}
+per_step() { # binary, formulation, scene
+  local a b
+  a=$(ir "$1" formulation="$2" scene="$3" n="$N" steps=1 threads=1)
+  b=$(ir "$1" formulation="$2" scene="$3" n="$N" steps=$((1 + S)) threads=1)
+  python3 -c "print(f'{($b - $a) / ($S * $N * $N):.1f}')"
+}
+echo "| formulation | scene | build | instructions per particle-step |"
+echo "|---|---|---|---|"
+for f in sph psph fsisph; do
+  for b in full min; do
+    echo "| $f | fluid | $b | $(per_step perf_step-$b $f fluid) |"
+  done
+done
+echo "| fsisph | two | full | $(per_step perf_step-full fsisph two) |"
