@@ -14,11 +14,7 @@ N=${2:-128}
 STEPS=${3:-10}
 REPEATS=${4:-5}
 BIN=target/perf-bin
-mkdir -p "$BIN"
-cargo build --release -p fsisph-runner --example perf_step --no-default-features
-cp target/release/examples/perf_step "$BIN/perf_step-min"
-cargo build --release -p fsisph-runner --example perf_step
-cp target/release/examples/perf_step "$BIN/perf_step-full"
+scripts/perf-build.sh
 : > "$OUT"
 one() { # binary, then perf_step arguments
   local bin=$1; shift

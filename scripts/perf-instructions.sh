@@ -10,11 +10,7 @@ cd "$(dirname "$0")/.."
 N=${1:-48}
 S=${2:-4}
 BIN=target/perf-bin
-mkdir -p "$BIN"
-cargo build --release -p fsisph-runner --example perf_step --no-default-features
-cp target/release/examples/perf_step "$BIN/perf_step-min"
-cargo build --release -p fsisph-runner --example perf_step
-cp target/release/examples/perf_step "$BIN/perf_step-full"
+scripts/perf-build.sh
 ir() { # binary, then perf_step arguments: instructions of the whole process
   valgrind --tool=callgrind --callgrind-out-file=/dev/null "$BIN/$1" "${@:2}" 2>&1 \
     | sed -n 's/^==[0-9]*== Collected : //p'
