@@ -22,8 +22,8 @@ use std::time::Duration;
 
 type Sim = Simulation<2, ClassicSph<2, KernelKind, AnyViscosity>, CellList>;
 
-/// An initialised n² lattice with a smooth shearing velocity field (the step_cost example's
-/// scene).
+/// An initialised n² lattice (ρ = 1, u = 1.5, γ = 5/3, h = 4Δx) with a smooth shearing
+/// velocity field v = 0.1 (sin 2πy, sin 2πx).
 fn lattice(n: usize, pair_cache: bool) -> Sim {
     let mut materials = Materials::new();
     materials
