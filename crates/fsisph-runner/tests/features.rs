@@ -3,6 +3,8 @@
 //! `cargo test -p fsisph-runner --no-default-features --test features`: a scene that needs
 //! what the build left out is rejected before its first step, with the reason.
 
+mod common;
+
 #[allow(unused_imports)]
 use fsisph_runner::{RunError, RunOptions, run};
 #[allow(unused_imports)]
@@ -49,31 +51,11 @@ fn rejection(src: SceneSource, tag: &str) -> String {
 #[cfg(not(feature = "strength"))]
 #[test]
 fn without_strength_a_solid_is_rejected() {
-    let text = r#"
-[scene]
-name = "solid"
-dim = 1
-end_time = 1e-6
-formulation = "fsisph"
-[domain]
-lo = [0.0]
-hi = [1.0]
-periodic = [true]
-[kernel]
-type = "wendland-c4"
-n_per_h = 4.0
-[[materials]]
-name = "rock"
-eos = { type = "stiffened-gas", gamma = 2.0, p0 = 1e9 }
-density = "continuity"
-strength = { type = "library", material = "granite" }
-[[regions]]
-material = "rock"
-shape = { type = "box", lo = [0.0], hi = [1.0] }
-n = [50]
-rho = 1000.0
-pressure = 1e5
-"#;
+    let text = common::elastic_bar(
+        "strength = { type = \"library\", material = \"granite\" }",
+        "fsisph",
+        1e-6,
+    );
     let m = rejection(SceneSource::new("solid.toml", text, vec![]), "solid");
     assert!(
         m.contains("rock") && m.contains("strength") && m.contains("feature"),

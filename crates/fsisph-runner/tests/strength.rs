@@ -2,6 +2,9 @@
 //! stress (FSISPH), checked against the exact elastic standing wave; SPH/PSPH and bad
 //! parameters are rejected with the key named.
 
+mod common;
+
+use common::{A, RHO};
 use fsisph_runner::{RunOptions, read_state_csv, run};
 use sph_io::scene::SceneSource;
 use std::f64::consts::{PI, TAU};
@@ -9,53 +12,8 @@ use std::f64::consts::{PI, TAU};
 // A periodic 1-D bar of a stiffened-gas "rock" (γ = 2, P0 = 1e9 Pa, ρ = 1000 kg/m³, so the
 // bulk modulus is K = ρc² = γ(P + P0) ≈ 2e9 Pa) with a small square-wave velocity ±A,
 // A = 0.1 m/s (1e-4 of the sound speed: linear acoustics).
-const RHO: f64 = 1000.0;
 const K: f64 = 2.0 * (1e9 + 1e5);
 const MU: f64 = 1.5e9;
-const A: f64 = 0.1;
-
-fn scene_text(strength: &str, formulation: &str, end_time: f64) -> String {
-    format!(
-        r#"
-[scene]
-name = "elastic-bar"
-dim = 1
-end_time = {end_time:e}
-formulation = "{formulation}"
-
-[domain]
-lo = [0.0]
-hi = [1.0]
-periodic = [true]
-
-[kernel]
-type = "wendland-c4"
-n_per_h = 4.0
-
-[[materials]]
-name = "rock"
-eos = {{ type = "stiffened-gas", gamma = 2.0, p0 = 1e9 }}
-density = "continuity"
-{strength}
-
-[[regions]]
-material = "rock"
-shape = {{ type = "box", lo = [0.0], hi = [0.5] }}
-n = [100]
-rho = {RHO}
-pressure = 1e5
-velocity = [{A}]
-
-[[regions]]
-material = "rock"
-shape = {{ type = "box", lo = [0.5], hi = [1.0] }}
-n = [100]
-rho = {RHO}
-pressure = 1e5
-velocity = [-{A}]
-"#
-    )
-}
 
 /// Projection of the velocity on the fundamental mode sin(2πx) of the periodic bar.
 fn fundamental(x: &[f64], v: &[f64]) -> f64 {
@@ -70,7 +28,7 @@ fn fundamental(x: &[f64], v: &[f64]) -> f64 {
 fn run_bar(strength: &str, end_time: f64, tag: &str) -> (f64, f64) {
     let src = SceneSource::new(
         "elastic-bar.toml",
-        scene_text(strength, "fsisph", end_time),
+        common::elastic_bar(strength, "fsisph", end_time),
         vec![],
     );
     let out = std::env::temp_dir().join(format!("fsisph-strength-{tag}-{}", std::process::id()));
@@ -140,19 +98,19 @@ fn parse_err(text: String) -> String {
 fn solids_need_fsisph_and_valid_constants() {
     let solid = "strength = { type = \"library\", material = \"granite\" }";
     for f in ["sph", "psph"] {
-        let m = parse_err(scene_text(solid, f, 1e-5));
+        let m = parse_err(common::elastic_bar(solid, f, 1e-5));
         assert!(
             m.contains("materials.0.strength") && m.contains("fsisph"),
             "{f}: {m}"
         );
     }
-    let m = parse_err(scene_text(
+    let m = parse_err(common::elastic_bar(
         "strength = { type = \"elastic-plastic\", shear_modulus = -1.0, yield_strength = 1e9 }",
         "fsisph",
         1e-5,
     ));
     assert!(m.contains("materials.0.strength"), "{m}");
-    let m = parse_err(scene_text(
+    let m = parse_err(common::elastic_bar(
         "strength = { type = \"library\", material = \"cheese\" }",
         "fsisph",
         1e-5,
@@ -161,7 +119,7 @@ fn solids_need_fsisph_and_valid_constants() {
         m.contains("materials.0.strength") && m.contains("granite"),
         "{m}"
     );
-    let m = parse_err(scene_text(
+    let m = parse_err(common::elastic_bar(
         "strength = { type = \"elastic-plastic\", shear_modulus = 1e9 }",
         "fsisph",
         1e-5,
@@ -171,7 +129,7 @@ fn solids_need_fsisph_and_valid_constants() {
     for f in ["sph", "psph", "fsisph"] {
         SceneSource::new(
             "bar.toml",
-            scene_text("strength = { type = \"none\" }", f, 1e-5),
+            common::elastic_bar("strength = { type = \"none\" }", f, 1e-5),
             vec![],
         )
         .parse()
