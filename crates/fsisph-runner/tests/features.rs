@@ -6,8 +6,6 @@
 mod common;
 
 #[allow(unused_imports)]
-use fsisph_runner::{RunError, RunOptions, run};
-#[allow(unused_imports)]
 use sph_io::scene::SceneSource;
 #[allow(unused_imports)]
 use std::path::PathBuf;
@@ -32,20 +30,10 @@ fn scene(name: &str) -> PathBuf {
 
 #[allow(dead_code)]
 fn rejection(src: SceneSource, tag: &str) -> String {
-    let out = std::env::temp_dir().join(format!("fsisph-features-{tag}-{}", std::process::id()));
-    let r = run(
-        &src,
-        RunOptions {
-            out_dir: Some(out.clone()),
-            threads: Some(1),
-            ..Default::default()
-        },
-    );
-    let _ = std::fs::remove_dir_all(&out);
-    match r {
+    common::run_in_temp(&src, tag, |r, _| match r {
         Err(e) => e.to_string(),
         Ok(o) => panic!("{tag}: expected a rejection, got {o:?}"),
-    }
+    })
 }
 
 #[cfg(not(feature = "strength"))]
@@ -83,17 +71,9 @@ fn without_interface_fsisph_rejects_a_second_material() {
         ],
     )
     .unwrap();
-    let out = std::env::temp_dir().join(format!("fsisph-features-sph-{}", std::process::id()));
-    run(
-        &src,
-        RunOptions {
-            out_dir: Some(out.clone()),
-            threads: Some(1),
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    let _ = std::fs::remove_dir_all(&out);
+    common::run_in_temp(&src, "features-sph", |r, _| {
+        r.as_ref().expect("SPH runs two materials");
+    });
 }
 
 #[cfg(not(feature = "body-forces"))]

@@ -5,7 +5,7 @@
 mod common;
 
 use common::{A, RHO};
-use fsisph_runner::{RunOptions, read_state_csv, run};
+use fsisph_runner::read_state_csv;
 use sph_io::scene::SceneSource;
 use std::f64::consts::{PI, TAU};
 
@@ -31,24 +31,18 @@ fn run_bar(strength: &str, end_time: f64, tag: &str) -> (f64, f64) {
         common::elastic_bar(strength, "fsisph", end_time),
         vec![],
     );
-    let out = std::env::temp_dir().join(format!("fsisph-strength-{tag}-{}", std::process::id()));
-    run(
-        &src,
-        RunOptions {
-            out_dir: Some(out.clone()),
-            threads: Some(1),
-            ..Default::default()
-        },
-    )
-    .unwrap_or_else(|e| panic!("{tag}: {e}"));
-    let state = read_state_csv(&out.join("final.csv")).unwrap();
-    let x: Vec<f64> = state.pos.iter().map(|p| p[0]).collect();
-    let a = fundamental(&x, &state.fields["vx"]);
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    let de = summary["energy_error_relative"].as_f64().unwrap();
-    let _ = std::fs::remove_dir_all(&out);
-    (a, de)
+    common::run_in_temp(&src, &format!("strength-{tag}"), |r, out| {
+        if let Err(e) = r {
+            panic!("{tag}: {e}");
+        }
+        let state = read_state_csv(&out.join("final.csv")).unwrap();
+        let x: Vec<f64> = state.pos.iter().map(|p| p[0]).collect();
+        let a = fundamental(&x, &state.fields["vx"]);
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        (a, summary["energy_error_relative"].as_f64().unwrap())
+    })
 }
 
 #[test]

@@ -1,4 +1,31 @@
-//! Scenes shared by the runner's integration tests.
+//! Scenes and helpers shared by the runner's integration tests.
+
+use fsisph_runner::{RunError, RunOptions, RunOutcome, run};
+use sph_io::scene::SceneSource;
+use std::path::{Path, PathBuf};
+
+/// Run `src` on one thread into a fresh temporary directory named after `tag`, give
+/// `inspect` the directory (the run's files are still there), then remove it.
+#[allow(dead_code)]
+pub fn run_in_temp<T>(
+    src: &SceneSource,
+    tag: &str,
+    inspect: impl FnOnce(&Result<RunOutcome, RunError>, &Path) -> T,
+) -> T {
+    let out: PathBuf =
+        std::env::temp_dir().join(format!("fsisph-runner-{tag}-{}", std::process::id()));
+    let r = run(
+        src,
+        RunOptions {
+            out_dir: Some(out.clone()),
+            threads: Some(1),
+            ..Default::default()
+        },
+    );
+    let v = inspect(&r, &out);
+    let _ = std::fs::remove_dir_all(&out);
+    v
+}
 
 /// Density of the elastic bar (kg/m³).
 #[allow(dead_code)]
