@@ -396,7 +396,10 @@ where
         let (mi, mj) = (mat[i].index(), mat[j].index());
         // The lean instantiation runs only when every particle has one material
         // (`full_physics`), so "same material" is then a compile-time fact.
-        debug_assert!(FULL || mi == mj, "lean FSISPH pair loop on a two-material pair");
+        debug_assert!(
+            FULL || mi == mj,
+            "lean FSISPH pair loop on a two-material pair"
+        );
         let same = !FULL || mi == mj;
         let cond = if same {
             ConditionKind::NoSlip
