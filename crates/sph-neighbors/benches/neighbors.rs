@@ -2,7 +2,8 @@
 //!
 //! 2-D (~50 neighbours, π R² n = 50) and 3-D (~60), uniform (periodic unit box) and clustered
 //! (open box, radii from the local density), cell list and k-d tree, 1 and 2 threads,
-//! Morton-sorted memory. N = 1e4 and 1e5 for every case; N = 1e6 only for the cell list on
+//! Morton-sorted memory, plus the cell list on its own cell order (`CellList::cell_order`,
+//! the half-stencil path) as "cell-ordered". N = 1e4 and 1e5 for every case; N = 1e6 only for the cell list on
 //! uniform clouds (the target case) unless `NEIGHBOR_BENCH_FULL=1`, because criterion's ten
 //! samples of the 1e6 tree builds take minutes on two cores. The complete 1e6 matrix, with
 //! peak memory, comes from `examples/neighbor_timing.rs` (see docs/performance.md).
@@ -35,6 +36,14 @@ where
     (permute(&pos, &perm), permute(&radii, &perm), domain)
 }
 
+/// A benchmark line: its name, the search, and the cloud (positions, radii) it builds on.
+type BenchCase<'a, const D: usize> = (
+    &'a str,
+    &'a Box<dyn NeighborSearch<D>>,
+    &'a [Vector<D>],
+    &'a [f64],
+);
+
 fn bench_dim<const D: usize>(c: &mut Criterion)
 where
     Dim<D>: Dimension<D>,
@@ -57,8 +66,18 @@ where
                 ("cell", Box::new(CellList::default())),
                 ("tree", Box::new(KdTree::default())),
             ];
-            for (name, s) in &searches {
-                if n == 1_000_000 && !full && (*name == "tree" || dist == "clustered") {
+            // The same cloud in the cell list's own order, for the half-stencil path.
+            let cell_perm = CellList::default()
+                .cell_order(&pos, &radii, &domain)
+                .unwrap();
+            let (cpos, cradii) = (permute(&pos, &cell_perm), permute(&radii, &cell_perm));
+            let ordered: [BenchCase<'_, D>; 3] = [
+                ("cell", &searches[0].1, &pos, &radii),
+                ("tree", &searches[1].1, &pos, &radii),
+                ("cell-ordered", &searches[0].1, &cpos, &cradii),
+            ];
+            for (name, s, pos, radii) in ordered {
+                if n == 1_000_000 && !full && (name == "tree" || dist == "clustered") {
                     continue;
                 }
                 for threads in [1usize, 2] {
@@ -70,7 +89,7 @@ where
                     group.bench_function(id, |bch| {
                         let mut out = NeighborList::new();
                         bch.iter(|| {
-                            pool.install(|| s.build_into(&pos, &radii, &domain, &mut out).unwrap())
+                            pool.install(|| s.build_into(pos, radii, &domain, &mut out).unwrap())
                         })
                     });
                 }

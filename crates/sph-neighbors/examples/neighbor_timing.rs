@@ -1,9 +1,12 @@
 //! Timing of full neighbour-table builds, printed as a table (for docs/performance.md).
 //!
-//! `cargo run --release -p sph-neighbors --example neighbor_timing -- D N DIST SEARCH [REPS] [FILL]`
+//! `cargo run --release -p sph-neighbors --example neighbor_timing -- D N DIST SEARCH [REPS] [FILL] [ORDER]`
 //! with D ∈ {2, 3}, DIST ∈ {uniform, clustered}, SEARCH ∈ {cell, tree, auto}, FILL ∈ {buffered,
-//! twopass}. Thread count from RAYON_NUM_THREADS. Uniform clouds live in a periodic unit box,
-//! clustered ones in an open box; both are Morton-sorted first (cell-ordered memory). Prints
+//! twopass}, ORDER ∈ {morton, cell} (default morton). Thread count from RAYON_NUM_THREADS.
+//! Uniform clouds live in a periodic unit box, clustered ones in an open box; both are sorted
+//! first, by Morton key or into the cell list's own order (`CellList::cell_order`, which
+//! gives the cell list its half-stencil path; the time to compute either order is printed as
+//! "order"). Prints
 //! the best and median build time over REPS builds, the best CPU time of a build (all threads,
 //! 10 ms ticks: steadier than wall time on a shared machine), the best rebuild into a reused
 //! table, the cost of `sort_rows` on the table as built and once more, stored pairs, pairs per
@@ -43,8 +46,14 @@ fn cpu_seconds() -> f64 {
         .unwrap_or(f64::NAN)
 }
 
-fn run<const D: usize>(n: usize, dist: &str, search: &str, reps: usize, fill: FillStrategy)
-where
+fn run<const D: usize>(
+    n: usize,
+    dist: &str,
+    search: &str,
+    reps: usize,
+    fill: FillStrategy,
+    order: &str,
+) where
     Dim<D>: Dimension<D>,
 {
     let nn = if D == 2 { 50.0 } else { 60.0 };
@@ -60,8 +69,14 @@ where
         )
     };
     let t = Instant::now();
-    let perm = morton_order(&pos, &domain).expect("valid cloud");
-    let t_morton = t.elapsed().as_secs_f64();
+    let perm = if order == "cell" {
+        CellList { fill }
+            .cell_order(&pos, &radii, &domain)
+            .expect("valid cloud")
+    } else {
+        morton_order(&pos, &domain).expect("valid cloud")
+    };
+    let t_order = t.elapsed().as_secs_f64();
     let pos = permute(&pos, &perm);
     let radii = permute(&radii, &perm);
     let s: Box<dyn NeighborSearch<D>> = match search {
@@ -127,9 +142,9 @@ where
     let best = times[0];
     let pairs = list.total_pairs();
     println!(
-        "D={D} N={n} {dist} {} fill={fill:?} threads={} | best {:.4} s median {:.4} s reuse-best {:.4} s | cpu-best {:.2} s | \
+        "D={D} N={n} {dist} order={order} {} fill={fill:?} threads={} | best {:.4} s median {:.4} s reuse-best {:.4} s | cpu-best {:.2} s | \
          sort_rows {:.4} s (again {:.4} s) | \
-         morton {:.4} s | mean row {:.1} max row {} | {:.3e} pairs/s {:.2} ns/pair | table {:.1} MiB ({:.2} B/pair) | peak RSS {:.0} MiB",
+         order {:.4} s | mean row {:.1} max row {} | {:.3e} pairs/s {:.2} ns/pair | table {:.1} MiB ({:.2} B/pair) | peak RSS {:.0} MiB",
         s.name(),
         rayon::current_num_threads(),
         best,
@@ -138,7 +153,7 @@ where
         cpu[0],
         t_sort,
         t_sort_again,
-        t_morton,
+        t_order,
         list.mean_row_len(),
         list.max_row_len(),
         pairs as f64 / best,
@@ -162,9 +177,10 @@ fn main() {
         Some("twopass") => FillStrategy::TwoPass,
         _ => FillStrategy::Buffered,
     };
+    let order = a.get(7).map_or("morton", |s| s.as_str());
     match d {
-        1 => run::<1>(n, dist, search, reps, fill),
-        2 => run::<2>(n, dist, search, reps, fill),
-        _ => run::<3>(n, dist, search, reps, fill),
+        1 => run::<1>(n, dist, search, reps, fill, order),
+        2 => run::<2>(n, dist, search, reps, fill, order),
+        _ => run::<3>(n, dist, search, reps, fill, order),
     }
 }

@@ -7,6 +7,8 @@ use crate::{Domain, NeighborError, NeighborSearch};
 use rayon::prelude::*;
 use sph_core::{Dim, Dimension, Vector};
 
+mod half;
+
 /// Relative margin added to the cell side so that round-off in `floor((x − origin)/w)` can
 /// never place two particles closer than R_max in non-adjacent cells.
 const CELL_MARGIN: f64 = 1e-9;
@@ -35,6 +37,10 @@ const MAX_CELLS_PER_PARTICLE: usize = 4;
 /// * **Row order.** Ascending: each row is sorted right after its scan, while it is in L1,
 ///   so [`NeighborList::sort_rows`] is a no-op on the result. Rows are a function of the
 ///   input only, bitwise identical for any thread count.
+/// * **Cell-ordered input.** When the particles are already in the order of
+///   [`CellList::cell_order`] (and the fill is [`FillStrategy::Buffered`]), each pair is
+///   tested once, from its lower index, and the rows come out ascending without sorting:
+///   1.4–1.6× faster at 1e6 particles (docs/performance.md). The table is the same.
 ///
 /// ```
 /// use sph_core::Vector;
@@ -50,6 +56,55 @@ const MAX_CELLS_PER_PARTICLE: usize = 4;
 pub struct CellList {
     /// How rows are written into the table (see [`FillStrategy`]).
     pub fill: FillStrategy,
+}
+
+impl CellList {
+    /// The cell list's own particle order for this input, as a gather permutation (new
+    /// particle `k` is old particle `perm[k]`, usable with [`crate::permute`] or
+    /// `sph_core::Particles::reorder`): particles by cell, cells in row-major order (last axis
+    /// fastest), ascending index within a cell.
+    ///
+    /// A build on particles in this order ("cell-ordered memory") tests each pair once
+    /// instead of twice and writes ascending rows without sorting them; any other order gets
+    /// the full stencil scan. The table is the same either way. The order depends on the
+    /// grid, i.e. on the radii and (along open axes) on the bounding box, so particles that
+    /// have moved across cells or changed h need a fresh `cell_order` to keep the fast path.
+    ///
+    /// ```
+    /// use sph_core::Vector;
+    /// use sph_neighbors::{CellList, Domain, NeighborSearch, permute};
+    ///
+    /// let pos: Vec<Vector<2>> = (0..40)
+    ///     .map(|i| Vector::<2>::new((i * 7 % 40) as f64 * 0.25, (i % 3) as f64 * 0.25))
+    ///     .collect();
+    /// let radii = vec![0.6; 40];
+    /// let domain = Domain::open();
+    /// let cells = CellList::default();
+    /// let perm = cells.cell_order(&pos, &radii, &domain).unwrap();
+    /// let (p2, r2) = (permute(&pos, &perm), permute(&radii, &perm));
+    /// // Cell-ordered particles keep their order: the permutation of the result is the identity.
+    /// let again = cells.cell_order(&p2, &r2, &domain).unwrap();
+    /// assert!(again.iter().enumerate().all(|(k, &p)| k == p));
+    /// // Same pairs as the unordered input, relabelled.
+    /// let a = cells.build(&pos, &radii, &domain).unwrap();
+    /// let b = cells.build(&p2, &r2, &domain).unwrap();
+    /// assert_eq!(a.total_pairs(), b.total_pairs());
+    /// ```
+    pub fn cell_order<const D: usize>(
+        &self,
+        pos: &[Vector<D>],
+        radii: &[f64],
+        domain: &Domain<D>,
+    ) -> Result<Vec<usize>, NeighborError>
+    where
+        Dim<D>: Dimension<D>,
+    {
+        domain.validate(pos, Some((radii, 0.0)))?;
+        let r_max = radii.iter().copied().fold(0.0, f64::max);
+        let grid = Grid::new(pos, r_max, domain);
+        let (_, idx) = slot_order(pos, &grid);
+        Ok(idx.into_iter().map(|i| i as usize).collect())
+    }
 }
 
 /// How one axis of the grid is treated.
@@ -369,25 +424,7 @@ struct Binned<const D: usize> {
 fn bin<const D: usize>(pos: &[Vector<D>], radii: &[f64], domain: &Domain<D>) -> Binned<D> {
     let r_max = radii.iter().copied().fold(0.0, f64::max);
     let grid = Grid::new(pos, r_max, domain);
-    let cell_of: Vec<usize> = pos
-        .par_iter()
-        .map(|p| grid.linear(&grid.coords(p)))
-        .collect();
-    // Counting sort (stable: ascending index within a cell).
-    let mut start = vec![0usize; grid.ncells() + 1];
-    for &c in &cell_of {
-        start[c + 1] += 1;
-    }
-    for c in 0..grid.ncells() {
-        start[c + 1] += start[c];
-    }
-    let mut next = start[..grid.ncells()].to_vec();
-    let n = pos.len();
-    let mut idx = vec![0u32; n];
-    for (i, &c) in cell_of.iter().enumerate() {
-        idx[next[c]] = i as u32;
-        next[c] += 1;
-    }
+    let (start, idx) = slot_order(pos, &grid);
     let x: [Vec<f64>; D] =
         std::array::from_fn(|a| idx.par_iter().map(|&i| pos[i as usize][a]).collect());
     let r2 = idx
@@ -401,6 +438,29 @@ fn bin<const D: usize>(pos: &[Vector<D>], radii: &[f64], domain: &Domain<D>) -> 
         r2,
         idx,
     }
+}
+
+/// Counting sort of the particles into the grid's cells (stable: ascending index within a
+/// cell): cell `c` holds slots `start[c]..start[c + 1]`, slot `s` is particle `idx[s]`.
+fn slot_order<const D: usize>(pos: &[Vector<D>], grid: &Grid<D>) -> (Vec<usize>, Vec<u32>) {
+    let cell_of: Vec<usize> = pos
+        .par_iter()
+        .map(|p| grid.linear(&grid.coords(p)))
+        .collect();
+    let mut start = vec![0usize; grid.ncells() + 1];
+    for &c in &cell_of {
+        start[c + 1] += 1;
+    }
+    for c in 0..grid.ncells() {
+        start[c + 1] += start[c];
+    }
+    let mut next = start[..grid.ncells()].to_vec();
+    let mut idx = vec![0u32; pos.len()];
+    for (i, &c) in cell_of.iter().enumerate() {
+        idx[next[c]] = i as u32;
+        next[c] += 1;
+    }
+    (start, idx)
 }
 
 /// The candidates of one stencil run: contiguous slots of the binned arrays.
@@ -433,6 +493,15 @@ struct Scratch {
     hit: [u64; BLOCK],
     /// Compacted hits of one block.
     tmp: [u32; BLOCK],
+}
+
+impl Scratch {
+    fn new() -> Self {
+        Self {
+            hit: [0; BLOCK],
+            tmp: [0; BLOCK],
+        }
+    }
 }
 
 /// Write the hits among `run` to `out[cur..]` (in slot order) and return the new cursor;
@@ -525,16 +594,21 @@ where
         let b = &b;
         let tpl = Template::new(&b.grid);
         let tpl = tpl.as_ref();
+        // Cell-ordered input (see `cell_order`): half the distance tests and no row sort.
+        // The two-pass fill keeps the full scan (it exists to avoid buffers).
+        if self.fill == FillStrategy::Buffered
+            && b.idx.iter().enumerate().all(|(s, &i)| i as usize == s)
+        {
+            half::build(b, pos, tpl, domain, out);
+            return Ok(());
+        }
         let make_row = || {
             // Per-chunk cache for boundary cells: consecutive particles in the same cell (the
             // common case with cell-ordered memory) share the stencil. The stencil is a
             // function of the cell, so the cache cannot change a row.
             let mut st: Vec<StencilCell<D>> = Vec::with_capacity(27);
             let mut cached: Option<[usize; D]> = None;
-            let mut scratch = Scratch {
-                hit: [0; BLOCK],
-                tmp: [0; BLOCK],
-            };
+            let mut scratch = Scratch::new();
             let mut candidates = RowSpace(Vec::new());
             move |i: usize, buf: &mut Vec<u32>| {
                 let pi = pos[i];

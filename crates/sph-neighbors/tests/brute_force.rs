@@ -9,7 +9,9 @@ mod common;
 use common::{Case, brute_force, case, sorted_rows};
 use proptest::prelude::*;
 use sph_core::{Dim, Dimension};
-use sph_neighbors::{AutoSearch, CellList, FillStrategy, KdTree, NeighborList, NeighborSearch};
+use sph_neighbors::{
+    AutoSearch, CellList, FillStrategy, KdTree, NeighborList, NeighborSearch, permute,
+};
 
 fn check_against_brute<const D: usize, S: NeighborSearch<D>>(
     s: &S,
@@ -62,6 +64,37 @@ where
     // uniform radii and radii spread 100×, so both branches run).
     let auto = check_against_brute(&AutoSearch::default(), c)?;
     prop_assert_eq!(&auto, &cells);
+    cell_ordered(c)
+}
+
+/// The same case in the cell list's own order: the build takes the half-stencil path (each
+/// pair tested once, rows ascending without a sort), which must give the brute-force rows
+/// exactly, unsorted, and the same table as the full scan (the two-pass fill always scans the
+/// full stencil).
+fn cell_ordered<const D: usize>(c: &Case<D>) -> Result<(), TestCaseError>
+where
+    Dim<D>: Dimension<D>,
+{
+    let cells = CellList::default();
+    let perm = cells.cell_order(&c.pos, &c.radii, &c.domain).unwrap();
+    let oc = Case {
+        pos: permute(&c.pos, &perm),
+        radii: permute(&c.radii, &perm),
+        domain: c.domain,
+    };
+    // In cell order already: the order of the permuted cloud is the identity.
+    let again = cells.cell_order(&oc.pos, &oc.radii, &oc.domain).unwrap();
+    prop_assert!(again.iter().enumerate().all(|(k, &p)| k == p));
+    let half = cells.build(&oc.pos, &oc.radii, &oc.domain).unwrap();
+    let raw: Vec<Vec<u32>> = (0..half.len()).map(|i| half.row(i).to_vec()).collect();
+    prop_assert_eq!(&raw, &brute_force(&oc.pos, &oc.radii, &oc.domain));
+    prop_assert!(half.rows_sorted());
+    let full = CellList {
+        fill: FillStrategy::TwoPass,
+    }
+    .build(&oc.pos, &oc.radii, &oc.domain)
+    .unwrap();
+    prop_assert_eq!(&half, &full, "half-stencil and full scan differ");
     Ok(())
 }
 

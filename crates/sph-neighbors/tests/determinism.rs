@@ -6,7 +6,9 @@ mod common;
 use common::sorted_rows;
 use sph_core::{Dim, Dimension, Vector};
 use sph_neighbors::cloud::{clustered, uniform};
-use sph_neighbors::{CellList, Domain, FillStrategy, KdTree, NeighborList, NeighborSearch};
+use sph_neighbors::{
+    CellList, Domain, FillStrategy, KdTree, NeighborList, NeighborSearch, permute,
+};
 
 fn with_threads<T: Send>(n: usize, f: impl FnOnce() -> T + Send) -> T {
     rayon::ThreadPoolBuilder::new()
@@ -139,4 +141,46 @@ fn buffered_waves_do_not_change_the_table() {
             .unwrap()
     });
     assert_eq!(one, reused);
+}
+
+#[test]
+fn cell_ordered_half_stencil_is_thread_independent() {
+    // Cell-ordered clouds take the half-stencil path: 60 000 particles = 30 chunks, so 1, 3
+    // and 8 threads process different waves (and the lower entries cross wave boundaries).
+    // Periodic 3-D (wrapped runs out of slot order) and an open clustered 2-D cloud.
+    let cells = CellList::default();
+    let full = CellList {
+        fill: FillStrategy::TwoPass,
+    };
+    let (pos, radii) = uniform::<3>(60_000, 40.0, 11);
+    let domain = Domain::periodic(Vector::<3>::zeros(), Vector::<3>::repeat(1.0));
+    let perm = cells.cell_order(&pos, &radii, &domain).unwrap();
+    let (pos, radii) = (permute(&pos, &perm), permute(&radii, &perm));
+    let one = with_threads(1, || cells.build(&pos, &radii, &domain).unwrap());
+    for t in [3, 8] {
+        let other = with_threads(t, || cells.build(&pos, &radii, &domain).unwrap());
+        assert_eq!(one, other, "3-D, {t} threads");
+    }
+    assert_eq!(one, full.build(&pos, &radii, &domain).unwrap());
+    assert!(one.mean_row_len() > 30.0, "mean row {}", one.mean_row_len());
+
+    let (pos, radii) = clustered::<2>(60_000, 40.0, 12);
+    let domain = Domain::open();
+    let perm = cells.cell_order(&pos, &radii, &domain).unwrap();
+    let (pos, radii) = (permute(&pos, &perm), permute(&radii, &perm));
+    let one = with_threads(1, || cells.build(&pos, &radii, &domain).unwrap());
+    let eight = with_threads(8, || cells.build(&pos, &radii, &domain).unwrap());
+    assert_eq!(one, eight, "2-D clustered, 8 threads");
+    assert_eq!(one, full.build(&pos, &radii, &domain).unwrap());
+    // A reused table from a longer build gives the same table again.
+    let mut reused = with_threads(2, || {
+        let (p, r) = uniform::<2>(60_000, 60.0, 13);
+        cells.build(&p, &r, &Domain::open()).unwrap()
+    });
+    with_threads(2, || {
+        cells
+            .build_into(&pos, &radii, &domain, &mut reused)
+            .unwrap()
+    });
+    assert_eq!(reused, one);
 }

@@ -1,0 +1,285 @@
+//! The half-stencil build, used when the caller's particles are already in the cell list's own
+//! slot order ([`super::CellList::cell_order`]): every unordered pair is tested once, from its
+//! lower index, and the rows come out ascending without a sort.
+//!
+//! With slot order equal to index order, the candidates of slot s that lie above s are a
+//! suffix of its stencil runs, so clipping each run at s + 1 halves the distance tests. The
+//! upper row U(s) = {t > s : pair} is written at once; the lower row L(t) = {s < t : t ∈ U(s)}
+//! is its transpose, collected per destination chunk from the source chunks in ascending
+//! order, so L(t) is ascending too, and row t = L(t) ++ U(t) is ascending because
+//! L(t) < t < U(t). The table equals the full scan's bitwise (the rows are the same sets,
+//! both ascending); the tests check it.
+
+use super::{Binned, RowSpace, Run, Scratch, StencilCell, Template, scan, scan_min_image, stencil};
+use crate::Domain;
+use crate::list::{CHUNK, NeighborList};
+use rayon::prelude::*;
+use sph_core::Vector;
+
+/// Entries `[t, s]` for rows t of one destination chunk, found by slot s < t.
+type Lower = Vec<[u32; 2]>;
+
+/// What one source chunk produces: its upper rows and, per destination chunk, the transposed
+/// entries for the lower rows.
+#[derive(Default)]
+struct Upper {
+    lens: Vec<u32>,
+    data: Vec<u32>,
+    /// (destination chunk, entries), one bucket per destination chunk.
+    buckets: Vec<(usize, Lower)>,
+}
+
+/// One destination chunk's finished rows and its scratch.
+#[derive(Default)]
+struct Rows {
+    lens: Vec<u32>,
+    data: Vec<u32>,
+    /// Start of each lower row in `lower` (chunk-local CSR), then a fill cursor.
+    lstart: Vec<u32>,
+    cursor: Vec<u32>,
+    lower: Vec<u32>,
+}
+
+/// The upper-row scan of one chunk, with its per-chunk caches (as the full scan's row
+/// function: the caches depend on the cell only, so they cannot change a row).
+struct Scanner<'a, const D: usize> {
+    b: &'a Binned<D>,
+    pos: &'a [Vector<D>],
+    tpl: Option<&'a Template>,
+    domain: &'a Domain<D>,
+    st: Vec<StencilCell<D>>,
+    cached: Option<[usize; D]>,
+    scratch: Scratch,
+    candidates: RowSpace,
+}
+
+impl<const D: usize> Scanner<'_, D> {
+    /// Append U(s), ascending, to `out`.
+    fn upper(&mut self, s: usize, out: &mut Vec<u32>) {
+        let b = self.b;
+        let pi = self.pos[s];
+        let c = b.grid.coords(&pi);
+        let ri2 = b.r2[s];
+        let pa: [f64; D] = std::array::from_fn(|a| pi[a]);
+        // Candidates above s only: each run clipped to slots ≥ s + 1 (this also drops s).
+        let clip = |lo: usize, hi: usize| (lo.max(s + 1), hi);
+        let run = |lo: usize, hi: usize| Run {
+            xs: std::array::from_fn(|a| &b.x[a][lo..hi]),
+            r2: &b.r2[lo..hi],
+            idx: &b.idx[lo..hi],
+        };
+        let before = out.len();
+        match self.tpl {
+            // Interior cell: runs in ascending slot order, so the hits are ascending.
+            Some(t) if b.grid.interior(&c) => {
+                let home = b.grid.linear(&c) as isize;
+                let runs = t.first.iter().zip(&t.len).filter_map(|(&f, &l)| {
+                    let c0 = (home + f) as usize;
+                    let (lo, hi) = clip(b.start[c0], b.start[c0 + l]);
+                    (lo < hi).then_some((lo, hi))
+                });
+                let total: usize = runs.clone().map(|(lo, hi)| hi - lo).sum();
+                let row = self.candidates.room(total);
+                let mut cur = 0;
+                for (lo, hi) in runs {
+                    let r = run(lo, hi);
+                    cur = scan::<D, false>(&pa, &[0.0; D], ri2, &r, &mut self.scratch, row, cur);
+                }
+                out.extend_from_slice(&row[..cur]);
+            }
+            _ => {
+                if self.cached != Some(c) {
+                    stencil(&b.grid, &c, &mut self.st);
+                    self.cached = Some(c);
+                }
+                let total: usize = self
+                    .st
+                    .iter()
+                    .map(|sc| {
+                        let (lo, hi) = clip(b.start[sc.cell], b.start[sc.cell_end]);
+                        hi.saturating_sub(lo)
+                    })
+                    .sum();
+                let row = self.candidates.room(total);
+                let mut cur = 0;
+                for sc in &self.st {
+                    let (lo, hi) = clip(b.start[sc.cell], b.start[sc.cell_end]);
+                    if lo >= hi {
+                        continue;
+                    }
+                    let r = run(lo, hi);
+                    cur = if sc.min_image {
+                        scan_min_image(self.domain, &pi, ri2, &r, row, cur)
+                    } else {
+                        scan::<D, true>(&pa, &sc.shift, ri2, &r, &mut self.scratch, row, cur)
+                    };
+                }
+                out.extend_from_slice(&row[..cur]);
+                // Wrapped runs (images across a periodic face) come out of slot order.
+                if !out[before..].is_sorted() {
+                    out[before..].sort_unstable();
+                }
+            }
+        }
+    }
+}
+
+/// Build the table of cell-ordered particles (`b.idx` is the identity) into `out`.
+///
+/// Work is split into the same fixed chunks of [`CHUNK`] slots as the full scan and processed
+/// in waves of chunks; after a wave's upper rows, every destination chunk of the wave is
+/// complete (its lower entries come from chunks at or below it), so its rows are finished
+/// and appended in chunk order. Rows therefore do not depend on the thread count, and the
+/// transient memory is one wave's buffers plus the entries waiting for later chunks.
+pub(super) fn build<const D: usize>(
+    b: &Binned<D>,
+    pos: &[Vector<D>],
+    tpl: Option<&Template>,
+    domain: &Domain<D>,
+    out: &mut NeighborList,
+) {
+    let n = pos.len();
+    let nchunks = n.div_ceil(CHUNK);
+    let range = |c: usize| c * CHUNK..((c + 1) * CHUNK).min(n);
+    let threads = rayon::current_num_threads();
+    // As the buffered fill: at most an eighth of the chunks per wave, 2–16 per thread.
+    let wave = (nchunks / 8)
+        .clamp(2 * threads, 16 * threads)
+        .min(nchunks)
+        .max(1);
+    let mut src: Vec<Upper> = (0..wave).map(|_| Upper::default()).collect();
+    let mut dst: Vec<Rows> = (0..wave).map(|_| Rows::default()).collect();
+    let mut pending: Vec<Vec<Lower>> = (0..nchunks).map(|_| Vec::new()).collect();
+    out.offsets.clear();
+    out.offsets.resize(n + 1, 0);
+    out.neighbors.clear();
+    let mut acc = 0usize;
+    let mut k = 1;
+    for w0 in (0..nchunks).step_by(wave) {
+        let w1 = (w0 + wave).min(nchunks);
+        src[..w1 - w0]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(q, u)| {
+                let r = range(w0 + q);
+                let len = r.len();
+                let mut sc = Scanner {
+                    b,
+                    pos,
+                    tpl,
+                    domain,
+                    st: Vec::with_capacity(27),
+                    cached: None,
+                    scratch: Scratch::new(),
+                    candidates: RowSpace(Vec::new()),
+                };
+                let Upper {
+                    lens,
+                    data,
+                    buckets,
+                } = u;
+                lens.clear();
+                data.clear();
+                buckets.clear();
+                for (kk, s) in r.enumerate() {
+                    let before = data.len();
+                    sc.upper(s, data);
+                    lens.push((data.len() - before) as u32);
+                    // Transpose into the destination chunks' buckets (a row's entries mostly
+                    // share one or two chunks: remember the last bucket).
+                    let mut last = (usize::MAX, 0);
+                    for &t in &data[before..] {
+                        let d = t as usize / CHUNK;
+                        if d != last.0 {
+                            let p = match buckets.iter().position(|(bd, _)| *bd == d) {
+                                Some(p) => p,
+                                None => {
+                                    buckets.push((d, Vec::new()));
+                                    buckets.len() - 1
+                                }
+                            };
+                            last = (d, p);
+                        }
+                        buckets[last.1].1.push([t, s as u32]);
+                    }
+                    if kk == 31 {
+                        // Capacity only (as the buffered fill): size from the first rows.
+                        data.reserve((data.len() * len / 32) * 9 / 8);
+                    }
+                }
+            });
+        // Hand the entries to their destination chunks in ascending source order.
+        for u in &mut src[..w1 - w0] {
+            for (d, v) in u.buckets.drain(..) {
+                pending[d].push(v);
+            }
+        }
+        // Every chunk of this wave now has all its lower entries.
+        dst[..w1 - w0]
+            .par_iter_mut()
+            .zip(pending[w0..w1].par_iter_mut())
+            .zip(src[..w1 - w0].par_iter())
+            .enumerate()
+            .for_each(|(q, ((rows, p), u))| {
+                let base = (w0 + q) * CHUNK;
+                let m = range(w0 + q).len();
+                let Rows {
+                    lens,
+                    data,
+                    lstart,
+                    cursor,
+                    lower,
+                } = rows;
+                lstart.clear();
+                lstart.resize(m + 1, 0);
+                for v in p.iter() {
+                    for &[t, _] in v {
+                        lstart[t as usize - base + 1] += 1;
+                    }
+                }
+                for r in 0..m {
+                    lstart[r + 1] += lstart[r];
+                }
+                // Every entry is overwritten below: no zero-fill needed beyond the length.
+                lower.resize(lstart[m] as usize, 0);
+                cursor.clear();
+                cursor.extend_from_slice(&lstart[..m]);
+                for v in p.drain(..) {
+                    for [t, s] in v {
+                        let r = t as usize - base;
+                        lower[cursor[r] as usize] = s;
+                        cursor[r] += 1;
+                    }
+                }
+                lens.clear();
+                data.clear();
+                data.reserve(lower.len() + u.data.len());
+                let mut at = 0;
+                for r in 0..m {
+                    let l = &lower[lstart[r] as usize..lstart[r + 1] as usize];
+                    let ul = u.lens[r] as usize;
+                    data.extend_from_slice(l);
+                    data.extend_from_slice(&u.data[at..at + ul]);
+                    at += ul;
+                    lens.push((l.len() + ul) as u32);
+                }
+            });
+        if w0 == 0 {
+            // Size the table from the first wave's mean row (+5 %), as the buffered fill.
+            let rows: usize = dst[..w1 - w0].iter().map(|r| r.lens.len()).sum();
+            let entries: usize = dst[..w1 - w0].iter().map(|r| r.data.len()).sum();
+            let want = (entries as f64 / rows.max(1) as f64 * n as f64 * 1.05) as usize;
+            out.neighbors
+                .reserve(want.saturating_sub(out.neighbors.len()));
+        }
+        for rows in &dst[..w1 - w0] {
+            for &l in &rows.lens {
+                acc += l as usize;
+                out.offsets[k] = acc;
+                k += 1;
+            }
+            out.neighbors.extend_from_slice(&rows.data);
+        }
+    }
+    out.sorted = true;
+}
