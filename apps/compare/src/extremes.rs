@@ -172,11 +172,17 @@ pub const CASES: &[Case] = &[
 pub enum Verdict {
     /// Reached the end time and met every check.
     Survived,
-    /// Reached the end time and met every check, but some final u is negative (within the
-    /// integrator's tolerance, 1e-3 of the largest specific energy): flagged, not hidden.
+    /// Reached the end time and met every check, but u went negative at some step (within
+    /// the integrator's tolerance, 1e-3 of the largest specific energy), in the final state
+    /// or transiently: flagged, not hidden.
     SurvivedNegativeEnergy {
-        /// The smallest final u.
+        /// The smallest u over the run (every step; the final state's if the run's minimum
+        /// was not recorded).
         min_u: f64,
+        /// The step after which it occurred, if recorded.
+        step: Option<u64>,
+        /// The smallest final u.
+        final_min_u: f64,
     },
     /// Stopped with a diagnostic and a checkpoint (both on disk).
     Stopped {
@@ -235,6 +241,12 @@ pub struct CaseResult {
     pub min_rho: Option<f64>,
     /// Smallest final specific internal energy.
     pub min_u: Option<f64>,
+    /// Smallest density of any particle after any step (`summary.json` `min_rho_over_run`).
+    pub min_rho_run: Option<f64>,
+    /// Smallest specific energy after any step (`min_u_over_run`), and the step (`min_u_step`).
+    pub min_u_run: Option<f64>,
+    /// See `min_u_run`.
+    pub min_u_step: Option<u64>,
     /// Largest final pressure.
     pub max_p: Option<f64>,
     /// Errors against the exact answer (`l1_rho`, ..., `max_v_over_cs`, `max_dp_over_p0`;
@@ -300,6 +312,9 @@ pub fn run_case(
         mass_change: None,
         min_rho: None,
         min_u: None,
+        min_rho_run: None,
+        min_u_run: None,
+        min_u_step: None,
         max_p: None,
         errors: BTreeMap::new(),
         entered: None,
@@ -326,6 +341,10 @@ pub fn run_case(
             r.steps = Some(rep.summary.steps);
             r.wall_seconds = Some(rep.summary.wall_seconds);
             r.energy_error_relative = Some(rep.summary.energy_error_relative);
+            let extra = &rep.summary.extra;
+            r.min_rho_run = extra.get("min_rho_over_run").copied();
+            r.min_u_run = extra.get("min_u_over_run").copied();
+            r.min_u_step = extra.get("min_u_step").map(|&s| s as u64);
             r.errors.extend(rep.l1.clone());
             r.verdict = judge_finished(case, out, &rep.final_csv, &mut r);
         }
@@ -480,7 +499,7 @@ fn judge_finished(case: &Case, out: &Path, final_csv: &Path, r: &mut CaseResult)
             .fold(0.0, f64::max),
         _ => f64::NAN,
     };
-    let rho_ok = r.min_rho.is_some_and(|v| v > 0.0);
+    let rho_ok = r.min_rho.is_some_and(|v| v > 0.0) && r.min_rho_run.is_none_or(|v| v > 0.0);
     let u_ok = r.min_u.is_some_and(|v| v >= -1e-3 * e_max);
     if !rho_ok || !u_ok {
         return Verdict::Failed {
@@ -503,8 +522,15 @@ fn judge_finished(case: &Case, out: &Path, final_csv: &Path, r: &mut CaseResult)
             message: format!("energy error {de:e} (allowed 1e-12)"),
         };
     }
-    match r.min_u {
-        Some(u) if u < 0.0 => Verdict::SurvivedNegativeEnergy { min_u: u },
+    // The run's minimum (every step) when recorded: a transient undershoot that recovered
+    // is flagged as well as one left in the final state.
+    let final_u = r.min_u.unwrap_or(f64::NAN);
+    match r.min_u_run.or(r.min_u) {
+        Some(u) if u < 0.0 => Verdict::SurvivedNegativeEnergy {
+            min_u: u,
+            step: r.min_u_run.and(r.min_u_step),
+            final_min_u: final_u,
+        },
         _ => Verdict::Survived,
     }
 }
@@ -560,8 +586,9 @@ pub fn markdown(results: &[CaseResult], quick: bool, command: &str) -> String {
     s.push_str("# Stability at the extremes\n\n");
     s.push_str(&format!(
         "Written by `{command}` ({}; apps/compare/src/extremes.rs states the contract). \
-         `survived`: end time reached, all fields finite, ρ > 0, u ≥ 0 (`survived, u < 0`: \
-         some final u negative but above −1e-3 of the largest specific energy), total mass \
+         `survived`: end time reached, all fields finite, ρ > 0, u ≥ 0 after every step \
+         (`survived, u < 0`: some u negative at some step, final or transient, but above \
+         −1e-3 of the largest specific energy), total mass \
          unchanged bit for bit, |ΔE/E| < 1e-12 (open boundaries: each particle's mass \
          unchanged, energy reported only); `stopped`: a diagnostic and a checkpoint \
          were written; `n/a`: the formulation rejects the scene; `FAILED`: the contract was \
@@ -598,7 +625,7 @@ pub fn markdown(results: &[CaseResult], quick: bool, command: &str) -> String {
     }
     s.push_str("\n## Details\n\n");
     s.push_str(
-        "| case | formulation | verdict | particles | steps | wall s | \\|ΔE/E\\| | Δmass | min ρ | min u | max P | errors against the exact answer |\n\
+        "| case | formulation | verdict | particles | steps | wall s | \\|ΔE/E\\| | Δmass | min ρ (final / run) | min u (final / run, step) | max P | errors against the exact answer |\n\
          |---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in results {
@@ -613,6 +640,17 @@ pub fn markdown(results: &[CaseResult], quick: bool, command: &str) -> String {
             ));
         }
         let errors = errors.join(", ");
+        let rho_col = format!(
+            "{} / {}",
+            fmt_opt(r.min_rho, |v| format!("{v:.4e}")),
+            fmt_opt(r.min_rho_run, |v| format!("{v:.4e}"))
+        );
+        let u_col = format!(
+            "{} / {}{}",
+            fmt_opt(r.min_u, |v| format!("{v:.4e}")),
+            fmt_opt(r.min_u_run, |v| format!("{v:.4e}")),
+            r.min_u_step.map_or(String::new(), |k| format!(" ({k})"))
+        );
         s.push_str(&format!(
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             r.case,
@@ -623,8 +661,8 @@ pub fn markdown(results: &[CaseResult], quick: bool, command: &str) -> String {
             fmt_opt(r.wall_seconds, |v| format!("{v:.2}")),
             fmt_opt(r.energy_error_relative, |v| format!("{:.1e}", v.abs())),
             fmt_opt(r.mass_change, |v| format!("{v:e}")),
-            fmt_opt(r.min_rho, |v| format!("{v:.4e}")),
-            fmt_opt(r.min_u, |v| format!("{v:.4e}")),
+            rho_col,
+            u_col,
             fmt_opt(r.max_p, |v| format!("{v:.4e}")),
             if errors.is_empty() {
                 "—".into()
@@ -648,11 +686,17 @@ pub fn markdown(results: &[CaseResult], quick: bool, command: &str) -> String {
                 "* {} / {}: FAILED: {message}",
                 r.case, r.formulation
             )),
-            Verdict::SurvivedNegativeEnergy { min_u } => Some(format!(
-                "* {} / {}: finished, but with negative specific energy at the end (min u = \
-                 {min_u:e}, within the integrator's tolerance of 1e-3 of the largest specific \
-                 energy)",
-                r.case, r.formulation
+            Verdict::SurvivedNegativeEnergy {
+                min_u,
+                step,
+                final_min_u,
+            } => Some(format!(
+                "* {} / {}: finished, but u went negative (run minimum u = {min_u:e}{}; \
+                 final minimum {final_min_u:e}), within the integrator's tolerance of 1e-3 of \
+                 the largest specific energy",
+                r.case,
+                r.formulation,
+                step.map_or(String::new(), |k| format!(" after step {k}"))
             )),
             Verdict::Survived => None,
         })

@@ -86,6 +86,27 @@ fn every_extreme_case_survives_or_stops_cleanly_and_matches_the_exact_answer() {
             assert!(r.min_rho.unwrap() > 0.0 && r.min_u.unwrap() >= -1e-3);
         }
     }
+    // The run's minima (after every step) are recorded for every finished run and bound the
+    // final state's; `survived` means u ≥ 0 at every step, not only at the end.
+    for r in &rs {
+        if matches!(
+            r.verdict,
+            Verdict::Survived | Verdict::SurvivedNegativeEnergy { .. }
+        ) {
+            let (ru, fu) = (r.min_u_run.unwrap(), r.min_u.unwrap());
+            assert!(
+                ru <= fu,
+                "{}/{}: run min u {ru} > final {fu}",
+                r.case,
+                r.formulation
+            );
+            assert!(r.min_rho_run.unwrap() <= r.min_rho.unwrap());
+            assert!(r.min_u_step.unwrap() <= r.steps.unwrap());
+            if r.verdict == Verdict::Survived {
+                assert!(ru >= 0.0, "{}/{}: {ru}", r.case, r.formulation);
+            }
+        }
+    }
     // At-rest contacts: FSISPH keeps the 1000:1 and 10^4:1 interfaces at rest to the static
     // interface gate of issue 5 (max |v| < 1e-3 c) and the pressure within 1 % (measured
     // 3e-6 c and 2e-4: the gates leave 300x and 50x for platform round-off and set-up changes

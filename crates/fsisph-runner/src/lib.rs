@@ -92,8 +92,8 @@ pub use output::{
 };
 pub use progress::{log_lines, progress_line};
 pub use run::{
-    AnyCheckpoint, Bookkeeping, Progress, ProgressFn, RunCheckpoint, RunOptions, RunOutcome,
-    RunReport, default_out_dir, render_file, resume, run,
+    AnyCheckpoint, Bookkeeping, Progress, ProgressFn, RunCheckpoint, RunMinima, RunOptions,
+    RunOutcome, RunReport, default_out_dir, render_file, resume, run,
 };
 pub use scenes::{SceneEntry, find_scene_dir, list_scenes};
 pub use setup::{ResolvedSetup, resolve_setup};

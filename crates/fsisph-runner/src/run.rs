@@ -106,6 +106,44 @@ pub struct Bookkeeping {
     pub next_diagnostic: u64,
     /// Diagnostics samples so far, each `[t, values...]` (rewritten to diagnostics.csv).
     pub diagnostics: Vec<Vec<f64>>,
+    /// Smallest density and specific energy of any real particle after any step so far
+    /// (and at t = 0), and the step at which that u occurred: the final state alone hides a
+    /// transient undershoot that recovered (`summary.json` keys `min_rho_over_run`,
+    /// `min_u_over_run`, `min_u_step`).
+    pub run_min: RunMinima,
+}
+
+/// Running minima of a run ([`Bookkeeping::run_min`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RunMinima {
+    /// Smallest ρ seen.
+    pub rho: f64,
+    /// Smallest u seen.
+    pub u: f64,
+    /// Step after which the smallest u was seen (0: the initial state).
+    pub u_step: u64,
+}
+
+impl RunMinima {
+    /// The minima of the real particles of `p` (the first `n`) at step `step`.
+    fn of<const D: usize>(p: &Particles<D>, n: usize, step: u64) -> Self {
+        let min = |v: &[f64]| v[..n].iter().copied().fold(f64::INFINITY, f64::min);
+        Self {
+            rho: min(p.rho()),
+            u: min(p.u()),
+            u_step: step,
+        }
+    }
+
+    /// Fold in the state after step `step`. Ties keep the earlier step.
+    fn update<const D: usize>(&mut self, p: &Particles<D>, n: usize, step: u64) {
+        let now = Self::of(p, n, step);
+        self.rho = self.rho.min(now.rho);
+        if now.u < self.u {
+            self.u = now.u;
+            self.u_step = step;
+        }
+    }
 }
 
 /// Everything a bitwise-identical resume needs.
@@ -402,6 +440,7 @@ where
                 wall_before: 0.0,
                 next_diagnostic: 1,
                 diagnostics: Vec::new(),
+                run_min: RunMinima::of(p, n, 0),
             }
         }
     };
@@ -464,6 +503,10 @@ where
                 Ok(info) => info,
                 Err(e) => return Err(s.fail(e.to_string())),
             };
+            // O(N) per step, against a step's O(N × neighbours) pair loops.
+            s.book
+                .run_min
+                .update(s.sim.particles(), s.sim.n_real(), s.sim.steps());
             if let Some(cb) = opts.progress.as_mut() {
                 cb(&Progress {
                     time: s.sim.time(),
@@ -587,6 +630,9 @@ where
     ] {
         extra.insert(format!("phase_{name}_seconds"), secs);
     }
+    extra.insert("min_rho_over_run".into(), s.book.run_min.rho);
+    extra.insert("min_u_over_run".into(), s.book.run_min.u);
+    extra.insert("min_u_step".into(), s.book.run_min.u_step as f64);
     let summary = RunSummary {
         steps,
         end_time: s.sim.time(),
@@ -729,4 +775,40 @@ where
         }
     })?;
     Ok(StateColumns::from_particles(&c.particles, &pr, &cs))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::RunMinima;
+    use sph_core::{MaterialId, ParticleInit, Particles, Vector};
+
+    fn cloud(rho: &[f64], u: &[f64]) -> Particles<1> {
+        let mut p = Particles::<1>::new();
+        for (k, (&rho, &u)) in rho.iter().zip(u).enumerate() {
+            p.push(ParticleInit {
+                pos: Vector::<1>::new(k as f64),
+                vel: Vector::<1>::zeros(),
+                mass: 1.0,
+                rho,
+                u,
+                h: 1.0,
+                material: MaterialId(0),
+            });
+        }
+        p
+    }
+
+    /// The minima follow the smallest values over the steps, only over the first n (real)
+    /// particles, and keep the first step of a tie.
+    #[test]
+    fn run_minima_track_the_smallest_values_and_their_step() {
+        let mut m = RunMinima::of(&cloud(&[1.0, 2.0, 0.1], &[3.0, 4.0, -9.0]), 2, 0);
+        assert_eq!((m.rho, m.u, m.u_step), (1.0, 3.0, 0));
+        m.update(&cloud(&[0.5, 2.0], &[-1.0, 4.0]), 2, 7);
+        assert_eq!((m.rho, m.u, m.u_step), (0.5, -1.0, 7));
+        m.update(&cloud(&[0.9, 2.0], &[-1.0, 0.0]), 2, 8);
+        assert_eq!((m.rho, m.u, m.u_step), (0.5, -1.0, 7));
+        m.update(&cloud(&[0.9, 0.2], &[2.0, -2.0]), 2, 9);
+        assert_eq!((m.rho, m.u, m.u_step), (0.2, -2.0, 9));
+    }
 }
