@@ -41,6 +41,8 @@ pub struct Case {
     pub what: &'static str,
     /// The scene, relative to `scenes/`.
     pub scene: &'static str,
+    /// Overrides of every run of the case (a variant of a shared scene).
+    pub set: &'static [&'static str],
     /// Overrides of the CI-sized variant (fewer particles, shorter end time).
     pub quick: &'static [&'static str],
     /// The uniform pressure of an at-rest case (the exact answer is "nothing moves").
@@ -58,6 +60,7 @@ pub const CASES: &[Case] = &[
         name: "contact-1000",
         what: "water|air contact at rest, density ratio 1000:1",
         scene: "extremes/contact-1000.toml",
+        set: &[],
         quick: &[
             "regions.0.n=[50]",
             "regions.1.n=[100]",
@@ -71,6 +74,7 @@ pub const CASES: &[Case] = &[
         name: "contact-10000",
         what: "granite (Tillotson)|gas contact at rest, density ratio 10^4:1",
         scene: "extremes/contact-10000.toml",
+        set: &[],
         quick: &[
             "regions.0.n=[50]",
             "regions.1.n=[100]",
@@ -84,6 +88,7 @@ pub const CASES: &[Case] = &[
         name: "mach-100",
         what: "Mach 100 planar collision onto a wall (cold Noh)",
         scene: "extremes/mach-100.toml",
+        set: &[],
         quick: &["regions.0.n=[50]", "scene.end_time=0.3"],
         at_rest_pressure: None,
         stream: None,
@@ -93,6 +98,7 @@ pub const CASES: &[Case] = &[
         name: "mach-1000",
         what: "Mach 1000 planar collision onto a wall (cold Noh)",
         scene: "extremes/mach-1000.toml",
+        set: &[],
         quick: &["regions.0.n=[50]", "scene.end_time=0.3"],
         at_rest_pressure: None,
         stream: None,
@@ -102,6 +108,7 @@ pub const CASES: &[Case] = &[
         name: "vacuum-123",
         what: "near-vacuum rarefaction, streams at -2|+2 (Toro 123)",
         scene: "extremes/vacuum-123.toml",
+        set: &[],
         quick: &["regions.0.n=[60]", "regions.1.n=[60]"],
         at_rest_pressure: None,
         stream: None,
@@ -111,6 +118,7 @@ pub const CASES: &[Case] = &[
         name: "vacuum-3",
         what: "near-vacuum rarefaction, streams at -3|+3",
         scene: "extremes/vacuum-3.toml",
+        set: &[],
         quick: &["regions.0.n=[60]", "regions.1.n=[60]"],
         at_rest_pressure: None,
         stream: None,
@@ -120,6 +128,7 @@ pub const CASES: &[Case] = &[
         name: "gas-on-basalt",
         what: "gas at 10 km/s onto Tillotson basalt",
         scene: "extremes/gas-on-basalt.toml",
+        set: &[],
         quick: &[
             "regions.0.n=[50]",
             "regions.1.n=[100]",
@@ -133,6 +142,7 @@ pub const CASES: &[Case] = &[
         name: "water-air-1e4",
         what: "stiffened-gas water at 1e9 Pa against air at 1e5 Pa (pressure ratio 10^4)",
         scene: "water-air-tube.toml",
+        set: &[],
         quick: &[
             "regions.0.n=[250]",
             "regions.1.n=[15]",
@@ -146,6 +156,22 @@ pub const CASES: &[Case] = &[
         name: "scales",
         what: "granite at 1e10 Pa beside gas at 1 Pa (density ratio 3e6)",
         scene: "extremes/scales.toml",
+        set: &[],
+        quick: &[
+            "regions.0.n=[50]",
+            "regions.1.n=[50]",
+            "scene.end_time=1e-5",
+        ],
+        at_rest_pressure: None,
+        stream: None,
+        open: false,
+    },
+    Case {
+        name: "scales-averaged",
+        what: "the scales case with FSISPH's interface stress averaged across the interface \
+               (paper eq. 16–17) instead of each side's own (the fsisph-hllc default)",
+        scene: "extremes/scales.toml",
+        set: &["fsisph.options={interface_stress=\"averaged\"}"],
         quick: &[
             "regions.0.n=[50]",
             "regions.1.n=[50]",
@@ -159,6 +185,7 @@ pub const CASES: &[Case] = &[
         name: "open-stream",
         what: "uniform subsonic stream through inflow and outflow planes for 10^4 steps",
         scene: "extremes/open-stream.toml",
+        set: &[],
         quick: &["scene.end_time=5.0"],
         at_rest_pressure: None,
         stream: Some((1.0, 1.0, 1.0, [0.0, 1.0])),
@@ -283,11 +310,10 @@ pub fn case_source(
     formulation: &str,
     quick: bool,
 ) -> Result<SceneSource, sph_io::scene::SceneError> {
-    let mut sets: Vec<String> = if quick {
-        case.quick.iter().map(|s| s.to_string()).collect()
-    } else {
-        Vec::new()
-    };
+    let mut sets: Vec<String> = case.set.iter().map(|s| s.to_string()).collect();
+    if quick {
+        sets.extend(case.quick.iter().map(|s| s.to_string()));
+    }
     sets.push(format!("scene.formulation=\"{formulation}\""));
     SceneSource::read(scene_dir.join(case.scene), sets)
 }

@@ -36,6 +36,9 @@ const SURVIVORS: &[(&str, &[&str])] = &[
     ("gas-on-basalt", &["fsisph"]),
     ("water-air-1e4", &["sph", "fsisph"]),
     ("scales", &["sph"]),
+    // FSISPH survives the 1e10 Pa / 1 Pa case with the averaged interface stress (its own-stress
+    // default stops at step 3).
+    ("scales-averaged", &["sph", "fsisph"]),
     ("open-stream", &["sph", "psph", "fsisph"]),
 ];
 
