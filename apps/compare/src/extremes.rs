@@ -54,6 +54,13 @@ pub struct Case {
     pub open: bool,
 }
 
+/// The CI-sized variant of the scales case (and of its variant).
+const SCALES_QUICK: &[&str] = &[
+    "regions.0.n=[50]",
+    "regions.1.n=[50]",
+    "scene.end_time=1e-5",
+];
+
 /// The cases, in the order of the issue.
 pub const CASES: &[Case] = &[
     Case {
@@ -157,11 +164,7 @@ pub const CASES: &[Case] = &[
         what: "granite at 1e10 Pa beside gas at 1 Pa (density ratio 3e6)",
         scene: "extremes/scales.toml",
         set: &[],
-        quick: &[
-            "regions.0.n=[50]",
-            "regions.1.n=[50]",
-            "scene.end_time=1e-5",
-        ],
+        quick: SCALES_QUICK,
         at_rest_pressure: None,
         stream: None,
         open: false,
@@ -172,11 +175,7 @@ pub const CASES: &[Case] = &[
                (paper eq. 16–17) instead of each side's own (the fsisph-hllc default)",
         scene: "extremes/scales.toml",
         set: &["fsisph.options={interface_stress=\"averaged\"}"],
-        quick: &[
-            "regions.0.n=[50]",
-            "regions.1.n=[50]",
-            "scene.end_time=1e-5",
-        ],
+        quick: SCALES_QUICK,
         at_rest_pressure: None,
         stream: None,
         open: false,

@@ -150,6 +150,67 @@ pub enum FillStrategy {
 /// work split, and therefore everything downstream, is the same for any number of threads.
 pub(crate) const CHUNK: usize = 2048;
 
+/// Chunks per wave of a buffered fill: at most an eighth of the chunks (the transient stays
+/// under ~1/8 of the table), at least 2 per thread (balance), at most 16 per thread
+/// (barriers). The wave size only schedules the work: rows and their order are those of the
+/// chunks, whatever the thread count.
+pub(crate) fn wave_size(nchunks: usize) -> usize {
+    let threads = rayon::current_num_threads();
+    (nchunks / 8)
+        .clamp(2 * threads, 16 * threads)
+        .min(nchunks)
+        .max(1)
+}
+
+/// Appends finished chunks (row lengths and their entries, in chunk order) to a table whose
+/// offsets are sized for `n` rows.
+pub(crate) struct TableAppender {
+    n: usize,
+    acc: usize,
+    k: usize,
+    sized: bool,
+}
+
+impl TableAppender {
+    /// Start writing `out` (cleared; its allocation is kept) for `n` rows.
+    pub(crate) fn new(out: &mut NeighborList, n: usize) -> Self {
+        out.offsets.clear();
+        out.offsets.resize(n + 1, 0);
+        out.neighbors.clear();
+        Self {
+            n,
+            acc: 0,
+            k: 1,
+            sized: false,
+        }
+    }
+
+    /// Append one wave of chunks `(lens, data)`. The first wave sizes the table from its mean
+    /// row (+5 %) so that it grows at most rarely; a reused table usually has the room.
+    pub(crate) fn append<'a>(
+        &mut self,
+        out: &mut NeighborList,
+        wave: impl Iterator<Item = (&'a [u32], &'a [u32])> + Clone,
+    ) {
+        if !self.sized {
+            self.sized = true;
+            let rows: usize = wave.clone().map(|(l, _)| l.len()).sum();
+            let entries: usize = wave.clone().map(|(_, d)| d.len()).sum();
+            let want = (entries as f64 / rows.max(1) as f64 * self.n as f64 * 1.05) as usize;
+            out.neighbors
+                .reserve(want.saturating_sub(out.neighbors.len()));
+        }
+        for (lens, data) in wave {
+            for &l in lens {
+                self.acc += l as usize;
+                out.offsets[self.k] = self.acc;
+                self.k += 1;
+            }
+            out.neighbors.extend_from_slice(data);
+        }
+    }
+}
+
 /// Fill `out` with rows `0..n`, row `i` being whatever `row_fn(i, buf)` appends to `buf`.
 /// `make_row` creates one row function per chunk (so it may keep per-chunk caches); a row
 /// must depend on `i` and the input only, never on the cache state, so that rows are bitwise
@@ -162,8 +223,6 @@ where
 {
     let nchunks = n.div_ceil(CHUNK);
     let range = |c: usize| c * CHUNK..((c + 1) * CHUNK).min(n);
-    out.offsets.clear();
-    out.offsets.resize(n + 1, 0);
     // The caller sets the flag again if its rows are ascending.
     out.sorted = false;
     match strategy {
@@ -171,20 +230,10 @@ where
             // Waves of chunks: each wave fills a pool of chunk buffers in parallel, then
             // appends them to the table in chunk order and reuses them for the next wave. The
             // transient memory is one wave's buffers (a few MB), not a second table, and a
-            // reused table keeps its allocation. The wave size only schedules the work: rows
-            // and their order are those of the chunks, whatever the thread count.
-            // At most an eighth of the chunks per wave (the transient stays under ~1/8 of
-            // the table), at least 2 per thread (balance), at most 16 per thread (barriers).
-            let threads = rayon::current_num_threads();
-            let wave = (nchunks / 8)
-                .clamp(2 * threads, 16 * threads)
-                .min(nchunks)
-                .max(1);
+            // reused table keeps its allocation (no zero-fill: the rows are appended).
+            let wave = wave_size(nchunks);
             let mut pool: Vec<(Vec<u32>, Vec<u32>)> = vec![(Vec::new(), Vec::new()); wave];
-            // No zero-fill: the rows are appended.
-            out.neighbors.clear();
-            let mut acc = 0usize;
-            let mut k = 1;
+            let mut table = TableAppender::new(out, n);
             for w0 in (0..nchunks).step_by(wave) {
                 let w1 = (w0 + wave).min(nchunks);
                 pool[..w1 - w0]
@@ -208,27 +257,17 @@ where
                             }
                         }
                     });
-                let filled = &pool[..w1 - w0];
-                if w0 == 0 {
-                    // Size the table from the first wave's mean row (+5 %) so that it grows
-                    // at most rarely; a reused table usually has the room already.
-                    let rows: usize = filled.iter().map(|(l, _)| l.len()).sum();
-                    let entries: usize = filled.iter().map(|(_, d)| d.len()).sum();
-                    let want = (entries as f64 / rows.max(1) as f64 * n as f64 * 1.05) as usize;
-                    out.neighbors
-                        .reserve(want.saturating_sub(out.neighbors.len()));
-                }
-                for (lens, data) in filled {
-                    for &l in lens {
-                        acc += l as usize;
-                        out.offsets[k] = acc;
-                        k += 1;
-                    }
-                    out.neighbors.extend_from_slice(data);
-                }
+                table.append(
+                    out,
+                    pool[..w1 - w0]
+                        .iter()
+                        .map(|(l, d)| (l.as_slice(), d.as_slice())),
+                );
             }
         }
         FillStrategy::TwoPass => {
+            out.offsets.clear();
+            out.offsets.resize(n + 1, 0);
             let chunk_counts: Vec<Vec<u32>> = (0..nchunks)
                 .into_par_iter()
                 .map(|c| {

@@ -12,7 +12,7 @@
 
 use super::{Binned, RowSpace, Run, Scratch, StencilCell, Template, scan, scan_min_image, stencil};
 use crate::Domain;
-use crate::list::{CHUNK, NeighborList};
+use crate::list::{CHUNK, NeighborList, TableAppender, wave_size};
 use rayon::prelude::*;
 use sph_core::Vector;
 
@@ -141,20 +141,11 @@ pub(super) fn build<const D: usize>(
     let n = pos.len();
     let nchunks = n.div_ceil(CHUNK);
     let range = |c: usize| c * CHUNK..((c + 1) * CHUNK).min(n);
-    let threads = rayon::current_num_threads();
-    // As the buffered fill: at most an eighth of the chunks per wave, 2–16 per thread.
-    let wave = (nchunks / 8)
-        .clamp(2 * threads, 16 * threads)
-        .min(nchunks)
-        .max(1);
+    let wave = wave_size(nchunks);
     let mut src: Vec<Upper> = (0..wave).map(|_| Upper::default()).collect();
     let mut dst: Vec<Rows> = (0..wave).map(|_| Rows::default()).collect();
     let mut pending: Vec<Vec<Lower>> = (0..nchunks).map(|_| Vec::new()).collect();
-    out.offsets.clear();
-    out.offsets.resize(n + 1, 0);
-    out.neighbors.clear();
-    let mut acc = 0usize;
-    let mut k = 1;
+    let mut table = TableAppender::new(out, n);
     for w0 in (0..nchunks).step_by(wave) {
         let w1 = (w0 + wave).min(nchunks);
         src[..w1 - w0]
@@ -264,22 +255,12 @@ pub(super) fn build<const D: usize>(
                     lens.push((l.len() + ul) as u32);
                 }
             });
-        if w0 == 0 {
-            // Size the table from the first wave's mean row (+5 %), as the buffered fill.
-            let rows: usize = dst[..w1 - w0].iter().map(|r| r.lens.len()).sum();
-            let entries: usize = dst[..w1 - w0].iter().map(|r| r.data.len()).sum();
-            let want = (entries as f64 / rows.max(1) as f64 * n as f64 * 1.05) as usize;
-            out.neighbors
-                .reserve(want.saturating_sub(out.neighbors.len()));
-        }
-        for rows in &dst[..w1 - w0] {
-            for &l in &rows.lens {
-                acc += l as usize;
-                out.offsets[k] = acc;
-                k += 1;
-            }
-            out.neighbors.extend_from_slice(&rows.data);
-        }
+        table.append(
+            out,
+            dst[..w1 - w0]
+                .iter()
+                .map(|r| (r.lens.as_slice(), r.data.as_slice())),
+        );
     }
     out.sorted = true;
 }
