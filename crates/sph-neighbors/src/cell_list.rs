@@ -578,6 +578,101 @@ fn scan_min_image<const D: usize>(
     cur
 }
 
+/// The stencil scan of one particle, with per-chunk caches: the boundary-cell stencil
+/// (consecutive particles in the same cell, the common case with cell-ordered memory, share
+/// it; it is a function of the cell, so the cache cannot change a row), the block scratch and
+/// the row space. Used by the full scan and by the half-stencil build.
+struct RowScanner<'a, const D: usize> {
+    b: &'a Binned<D>,
+    tpl: Option<&'a Template>,
+    domain: &'a Domain<D>,
+    st: Vec<StencilCell<D>>,
+    cached: Option<[usize; D]>,
+    scratch: Scratch,
+    candidates: RowSpace,
+}
+
+impl<'a, const D: usize> RowScanner<'a, D> {
+    fn new(b: &'a Binned<D>, tpl: Option<&'a Template>, domain: &'a Domain<D>) -> Self {
+        Self {
+            b,
+            tpl,
+            domain,
+            st: Vec::with_capacity(27),
+            cached: None,
+            scratch: Scratch::new(),
+            candidates: RowSpace(Vec::new()),
+        }
+    }
+
+    /// Append to `out` the particle index of every candidate in slots ≥ `lo_min` of the
+    /// stencil of a particle at `pi` with R² = `ri2` that is a pair (|r| < max(R_i, R_j)),
+    /// the particle itself included if its slot is in range. Returns true when the runs were
+    /// scanned in ascending slot order (an interior cell: no wrapped run).
+    fn scan_row(&mut self, pi: &Vector<D>, ri2: f64, lo_min: usize, out: &mut Vec<u32>) -> bool {
+        let b = self.b;
+        let c = b.grid.coords(pi);
+        let pa: [f64; D] = std::array::from_fn(|a| pi[a]);
+        let clip = |lo: usize, hi: usize| (lo.max(lo_min), hi);
+        let run = |lo: usize, hi: usize| Run {
+            xs: std::array::from_fn(|a| &b.x[a][lo..hi]),
+            r2: &b.r2[lo..hi],
+            idx: &b.idx[lo..hi],
+        };
+        match self.tpl {
+            // Interior cell: runs at fixed offsets from the home cell, no shifts, in ascending
+            // slot order.
+            Some(t) if b.grid.interior(&c) => {
+                let home = b.grid.linear(&c) as isize;
+                let runs = t.first.iter().zip(&t.len).filter_map(|(&f, &l)| {
+                    let c0 = (home + f) as usize;
+                    let (lo, hi) = clip(b.start[c0], b.start[c0 + l]);
+                    (lo < hi).then_some((lo, hi))
+                });
+                let total: usize = runs.clone().map(|(lo, hi)| hi - lo).sum();
+                let row = self.candidates.room(total);
+                let mut cur = 0;
+                for (lo, hi) in runs {
+                    let r = run(lo, hi);
+                    cur = scan::<D, false>(&pa, &[0.0; D], ri2, &r, &mut self.scratch, row, cur);
+                }
+                out.extend_from_slice(&row[..cur]);
+                true
+            }
+            _ => {
+                if self.cached != Some(c) {
+                    stencil(&b.grid, &c, &mut self.st);
+                    self.cached = Some(c);
+                }
+                let total: usize = self
+                    .st
+                    .iter()
+                    .map(|sc| {
+                        let (lo, hi) = clip(b.start[sc.cell], b.start[sc.cell_end]);
+                        hi.saturating_sub(lo)
+                    })
+                    .sum();
+                let row = self.candidates.room(total);
+                let mut cur = 0;
+                for sc in &self.st {
+                    let (lo, hi) = clip(b.start[sc.cell], b.start[sc.cell_end]);
+                    if lo >= hi {
+                        continue;
+                    }
+                    let r = run(lo, hi);
+                    cur = if sc.min_image {
+                        scan_min_image(self.domain, pi, ri2, &r, row, cur)
+                    } else {
+                        scan::<D, true>(&pa, &sc.shift, ri2, &r, &mut self.scratch, row, cur)
+                    };
+                }
+                out.extend_from_slice(&row[..cur]);
+                false
+            }
+        }
+    }
+}
+
 impl<const D: usize> NeighborSearch<D> for CellList
 where
     Dim<D>: Dimension<D>,
@@ -603,68 +698,14 @@ where
             return Ok(());
         }
         let make_row = || {
-            // Per-chunk cache for boundary cells: consecutive particles in the same cell (the
-            // common case with cell-ordered memory) share the stencil. The stencil is a
-            // function of the cell, so the cache cannot change a row.
-            let mut st: Vec<StencilCell<D>> = Vec::with_capacity(27);
-            let mut cached: Option<[usize; D]> = None;
-            let mut scratch = Scratch::new();
-            let mut candidates = RowSpace(Vec::new());
+            let mut sc = RowScanner::new(b, tpl, domain);
             move |i: usize, buf: &mut Vec<u32>| {
-                let pi = pos[i];
-                let c = b.grid.coords(&pi);
-                let ri2 = radii[i] * radii[i];
-                let me = i as u32;
-                let pa: [f64; D] = std::array::from_fn(|a| pi[a]);
                 let before = buf.len();
-                let run = |lo: usize, hi: usize| Run {
-                    xs: std::array::from_fn(|a| &b.x[a][lo..hi]),
-                    r2: &b.r2[lo..hi],
-                    idx: &b.idx[lo..hi],
-                };
-                let cur = match tpl {
-                    // Interior cell: runs at fixed offsets from the home cell, no shifts.
-                    Some(t) if b.grid.interior(&c) => {
-                        let home = b.grid.linear(&c) as isize;
-                        let cells = t.first.iter().zip(&t.len).map(|(&f, &l)| {
-                            let c0 = (home + f) as usize;
-                            (b.start[c0], b.start[c0 + l])
-                        });
-                        let total: usize = cells.clone().map(|(lo, hi)| hi - lo).sum();
-                        let row = candidates.room(total);
-                        let mut cur = 0;
-                        for (lo, hi) in cells {
-                            let r = run(lo, hi);
-                            cur = scan::<D, false>(&pa, &[0.0; D], ri2, &r, &mut scratch, row, cur);
-                        }
-                        cur
-                    }
-                    _ => {
-                        if cached != Some(c) {
-                            stencil(&b.grid, &c, &mut st);
-                            cached = Some(c);
-                        }
-                        let total: usize = st
-                            .iter()
-                            .map(|s| b.start[s.cell_end] - b.start[s.cell])
-                            .sum();
-                        let row = candidates.room(total);
-                        let mut cur = 0;
-                        for s in &st {
-                            let r = run(b.start[s.cell], b.start[s.cell_end]);
-                            cur = if s.min_image {
-                                scan_min_image(domain, &pi, ri2, &r, row, cur)
-                            } else {
-                                scan::<D, true>(&pa, &s.shift, ri2, &r, &mut scratch, row, cur)
-                            };
-                        }
-                        cur
-                    }
-                };
-                buf.extend_from_slice(&candidates.0[..cur]);
-                // The scans keep i itself (d = 0 < R_i), which sits in exactly one stencil
+                sc.scan_row(&pos[i], radii[i] * radii[i], 0, buf);
+                // The scan keeps i itself (d = 0 < R_i), which sits in exactly one stencil
                 // cell (the stencil cells are distinct): drop it here rather than test j ≠ i
                 // for every candidate.
+                let me = i as u32;
                 if let Some(p) = buf[before..].iter().position(|&j| j == me) {
                     buf.swap_remove(before + p);
                 }

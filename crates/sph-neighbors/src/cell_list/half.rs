@@ -10,7 +10,7 @@
 //! L(t) < t < U(t). The table equals the full scan's bitwise (the rows are the same sets,
 //! both ascending); the tests check it.
 
-use super::{Binned, RowSpace, Run, Scratch, StencilCell, Template, scan, scan_min_image, stencil};
+use super::{Binned, RowScanner, Template};
 use crate::Domain;
 use crate::list::{CHUNK, NeighborList, TableAppender, wave_size};
 use rayon::prelude::*;
@@ -38,90 +38,6 @@ struct Rows {
     lstart: Vec<u32>,
     cursor: Vec<u32>,
     lower: Vec<u32>,
-}
-
-/// The upper-row scan of one chunk, with its per-chunk caches (as the full scan's row
-/// function: the caches depend on the cell only, so they cannot change a row).
-struct Scanner<'a, const D: usize> {
-    b: &'a Binned<D>,
-    pos: &'a [Vector<D>],
-    tpl: Option<&'a Template>,
-    domain: &'a Domain<D>,
-    st: Vec<StencilCell<D>>,
-    cached: Option<[usize; D]>,
-    scratch: Scratch,
-    candidates: RowSpace,
-}
-
-impl<const D: usize> Scanner<'_, D> {
-    /// Append U(s), ascending, to `out`.
-    fn upper(&mut self, s: usize, out: &mut Vec<u32>) {
-        let b = self.b;
-        let pi = self.pos[s];
-        let c = b.grid.coords(&pi);
-        let ri2 = b.r2[s];
-        let pa: [f64; D] = std::array::from_fn(|a| pi[a]);
-        // Candidates above s only: each run clipped to slots ≥ s + 1 (this also drops s).
-        let clip = |lo: usize, hi: usize| (lo.max(s + 1), hi);
-        let run = |lo: usize, hi: usize| Run {
-            xs: std::array::from_fn(|a| &b.x[a][lo..hi]),
-            r2: &b.r2[lo..hi],
-            idx: &b.idx[lo..hi],
-        };
-        let before = out.len();
-        match self.tpl {
-            // Interior cell: runs in ascending slot order, so the hits are ascending.
-            Some(t) if b.grid.interior(&c) => {
-                let home = b.grid.linear(&c) as isize;
-                let runs = t.first.iter().zip(&t.len).filter_map(|(&f, &l)| {
-                    let c0 = (home + f) as usize;
-                    let (lo, hi) = clip(b.start[c0], b.start[c0 + l]);
-                    (lo < hi).then_some((lo, hi))
-                });
-                let total: usize = runs.clone().map(|(lo, hi)| hi - lo).sum();
-                let row = self.candidates.room(total);
-                let mut cur = 0;
-                for (lo, hi) in runs {
-                    let r = run(lo, hi);
-                    cur = scan::<D, false>(&pa, &[0.0; D], ri2, &r, &mut self.scratch, row, cur);
-                }
-                out.extend_from_slice(&row[..cur]);
-            }
-            _ => {
-                if self.cached != Some(c) {
-                    stencil(&b.grid, &c, &mut self.st);
-                    self.cached = Some(c);
-                }
-                let total: usize = self
-                    .st
-                    .iter()
-                    .map(|sc| {
-                        let (lo, hi) = clip(b.start[sc.cell], b.start[sc.cell_end]);
-                        hi.saturating_sub(lo)
-                    })
-                    .sum();
-                let row = self.candidates.room(total);
-                let mut cur = 0;
-                for sc in &self.st {
-                    let (lo, hi) = clip(b.start[sc.cell], b.start[sc.cell_end]);
-                    if lo >= hi {
-                        continue;
-                    }
-                    let r = run(lo, hi);
-                    cur = if sc.min_image {
-                        scan_min_image(self.domain, &pi, ri2, &r, row, cur)
-                    } else {
-                        scan::<D, true>(&pa, &sc.shift, ri2, &r, &mut self.scratch, row, cur)
-                    };
-                }
-                out.extend_from_slice(&row[..cur]);
-                // Wrapped runs (images across a periodic face) come out of slot order.
-                if !out[before..].is_sorted() {
-                    out[before..].sort_unstable();
-                }
-            }
-        }
-    }
 }
 
 /// Build the table of cell-ordered particles (`b.idx` is the identity) into `out`.
@@ -154,16 +70,7 @@ pub(super) fn build<const D: usize>(
             .for_each(|(q, u)| {
                 let r = range(w0 + q);
                 let len = r.len();
-                let mut sc = Scanner {
-                    b,
-                    pos,
-                    tpl,
-                    domain,
-                    st: Vec::with_capacity(27),
-                    cached: None,
-                    scratch: Scratch::new(),
-                    candidates: RowSpace(Vec::new()),
-                };
+                let mut sc = RowScanner::new(b, tpl, domain);
                 let Upper {
                     lens,
                     data,
@@ -174,7 +81,12 @@ pub(super) fn build<const D: usize>(
                 buckets.clear();
                 for (kk, s) in r.enumerate() {
                     let before = data.len();
-                    sc.upper(s, data);
+                    // U(s): candidates above s only (each run clipped at s + 1, which also
+                    // drops s). Wrapped runs (images across a periodic face) come out of slot
+                    // order: sort those rows.
+                    if !sc.scan_row(&pos[s], b.r2[s], s + 1, data) && !data[before..].is_sorted() {
+                        data[before..].sort_unstable();
+                    }
                     lens.push((data.len() - before) as u32);
                     // Transpose into the destination chunks' buckets (a row's entries mostly
                     // share one or two chunks: remember the last bucket).
