@@ -369,14 +369,12 @@ where
         Ok(())
     }
 
-    fn snapshot(&mut self) -> Result<(), RunError> {
+    /// Write snapshot number `index` (0 at t = 0, k at k · snapshot_every, and the final one
+    /// after the last periodic one), so the CSV and VTU names agree and sort by time.
+    fn snapshot(&mut self, index: u64) -> Result<(), RunError> {
         let p = self.sim.real_particles();
         let (pr, cs) = self.thermo()?;
         let formats = &self.scene.output.formats;
-        let index = self
-            .series
-            .as_ref()
-            .map_or(0, |s| s.collection().entries().len());
         if let Some(series) = self.series.as_mut() {
             write_vtu_snapshot(series, self.sim.time(), &p, &pr, &cs)?;
         }
@@ -463,7 +461,7 @@ where
         diag,
     };
     if !resumed {
-        s.snapshot()?;
+        s.snapshot(0)?;
         s.sample_diagnostics()?;
     }
     let end = scene.scene.end_time;
@@ -539,11 +537,11 @@ where
             break;
         }
         if reached(target, snap_target) {
-            s.snapshot()?;
+            s.snapshot(s.book.next_snapshot)?;
             s.book.next_snapshot += 1;
         }
     }
-    s.snapshot()?;
+    s.snapshot(s.book.next_snapshot)?;
     finish(&mut s)
 }
 

@@ -42,6 +42,28 @@ const SMALL_SOD: [&str; 3] = [
     "output.snapshot_every=0.02",
 ];
 
+/// CSV-only snapshots are numbered by their place in time (0 at t = 0, 1 at 0.02, ...), the
+/// same numbers the VTU series uses, so a directory listing sorts them by time. (They were all
+/// `snapshot_00000_*` when no VTU series was written.)
+#[test]
+fn csv_only_snapshots_are_numbered_in_time_order() {
+    let out = out_dir("csv-snapshots");
+    let mut sets = SMALL_SOD.to_vec();
+    sets.push("output.formats=[\"csv\"]");
+    finished(run(&scene("sod.toml", &sets), opts(&out, 1)));
+    let mut names: Vec<String> = std::fs::read_dir(out.join("snapshots"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    let want = ["0.000000e0", "2.000000e-2", "4.000000e-2", "5.000000e-2"];
+    assert_eq!(names.len(), want.len(), "{names:?}");
+    for (k, (name, t)) in names.iter().zip(want).enumerate() {
+        assert_eq!(name, &format!("snapshot_{k:05}_t{t}.csv"), "{names:?}");
+    }
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
 #[test]
 fn output_contract_files_header_and_summary_keys() {
     let out = out_dir("contract");
