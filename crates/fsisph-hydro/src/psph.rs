@@ -57,6 +57,11 @@ pub struct Psph<const D: usize, K, Q> {
     p_bar: Vec<f64>,
     /// Correction F_i of spec §3.2 (f_ij = 1 − F_i/(m_j u_j)).
     corr: Vec<f64>,
+    /// 1/P̄ (0 where P̄ ≤ 0) and 1/(m u) (0 where u ≤ 0), per particle, from the same
+    /// `update_aux`: the pair terms then multiply instead of dividing four times per pair
+    /// (each pair is visited from both ends, in the force loop and the compatible pass).
+    inv_p_bar: Vec<f64>,
+    inv_mu: Vec<f64>,
     grad_v_lag: Vec<Tensor<D>>,
     grad_v_next: Vec<Tensor<D>>,
     balsara: Vec<f64>,
@@ -89,6 +94,8 @@ where
             gm1: Vec::new(),
             p_bar: Vec::new(),
             corr: Vec::new(),
+            inv_p_bar: Vec::new(),
+            inv_mu: Vec::new(),
             grad_v_lag: Vec::new(),
             grad_v_next: Vec::new(),
             balsara: Vec::new(),
@@ -144,14 +151,7 @@ where
     #[inline(always)]
     fn terms(&self, sys: &HydroSystem<'_, D>, thermo: &Thermo, i: usize, p: &Pair<D>) -> Terms<D> {
         let part = sys.particles;
-        let (rho, vel, h, mass, u, mat) = (
-            part.rho(),
-            part.vel(),
-            part.h(),
-            part.mass(),
-            part.u(),
-            part.material(),
-        );
+        let (rho, vel, h, u, mat) = (part.rho(), part.vel(), part.h(), part.u(), part.material());
         let j = p.j;
         let v_ij = vel[i] - vel[j];
         let visc = self.viscosity.pair(&ViscosityPair {
@@ -169,27 +169,12 @@ where
             grad_v_j: &self.grad_v_lag[j],
         });
         let g = self.gm1[mat[i].index()] * self.gm1[mat[j].index()] * (u[i] * u[j]);
-        // f_ij = 1 − F_i/(m_j u_j); u_j = 0 (cold gas) contributes no pressure, so f is 1.
-        let f_ij = if u[j] > 0.0 {
-            1.0 - self.corr[i] / (mass[j] * u[j])
-        } else {
-            1.0
-        };
-        let f_ji = if u[i] > 0.0 {
-            1.0 - self.corr[j] / (mass[i] * u[i])
-        } else {
-            1.0
-        };
-        let pi_ = if self.p_bar[i] > 0.0 {
-            g * f_ij / self.p_bar[i]
-        } else {
-            0.0
-        };
-        let pj_ = if self.p_bar[j] > 0.0 {
-            g * f_ji / self.p_bar[j]
-        } else {
-            0.0
-        };
+        // f_ij = 1 − F_i/(m_j u_j); u_j = 0 (cold gas) contributes no pressure, so f is 1
+        // (inv_mu = 0 there). P̄ ≤ 0 gives no pressure term (inv_p_bar = 0).
+        let f_ij = 1.0 - self.corr[i] * self.inv_mu[j];
+        let f_ji = 1.0 - self.corr[j] * self.inv_mu[i];
+        let pi_ = g * f_ij * self.inv_p_bar[i];
+        let pj_ = g * f_ji * self.inv_p_bar[j];
         let coef_i = pi_ + 0.5 * visc.pi_i;
         let coef_j = pj_ + 0.5 * visc.pi_j;
         Terms {
@@ -231,6 +216,8 @@ where
         let t = std::mem::size_of::<Tensor<D>>();
         8 * (self.gm1.capacity()
             + self.p_bar.capacity()
+            + self.inv_p_bar.capacity()
+            + self.inv_mu.capacity()
             + self.corr.capacity()
             + self.balsara.capacity()
             + self.inv_h.capacity())
@@ -310,6 +297,18 @@ where
         }
         sys.ghosts.copy_scalar(n_real, &mut self.p_bar);
         sys.ghosts.copy_scalar(n_real, &mut self.corr);
+        self.inv_p_bar.clear();
+        self.inv_p_bar.extend(
+            self.p_bar
+                .iter()
+                .map(|&p| if p > 0.0 { 1.0 / p } else { 0.0 }),
+        );
+        self.inv_mu.clear();
+        self.inv_mu.extend(
+            mass.iter()
+                .zip(u)
+                .map(|(&m, &e)| if e > 0.0 { 1.0 / (m * e) } else { 0.0 }),
+        );
         // P ← P̄, c ← √(γ(γ−1)u) (spec §3.2).
         for i in 0..n {
             let g = gm1[mat[i].index()];
@@ -344,6 +343,7 @@ where
         crate::engine::fill_inv_h(sys.particles.h(), &mut self.inv_h);
         let geo = PairGeometry::of(sys, &self.kernel).with_inv_h(&self.inv_h);
         let mass = sys.particles.mass();
+        let mat = sys.particles.material();
         let mut cache = std::mem::take(&mut self.cache);
         let this = &*self;
         let body = |i: usize, mut cache: Option<&mut Vec<f64>>| {
@@ -360,9 +360,11 @@ where
                 // PSPH's volume element is (γ−1) m u / P̄ (the pressure-energy form), not
                 // m/ρ with the smeared summation density: use it for the ideal-h
                 // weighting of other-material neighbours.
-                let vr = this.volume(sys, p.j) / this.volume(sys, i);
-                let ratio = if vr.is_finite() && vr > 0.0 {
-                    Some(vr)
+                // Only other-material neighbours use it: three divisions saved per pair
+                // within a material.
+                let ratio = if mat[p.j] != mat[i] {
+                    let vr = this.volume(sys, p.j) / this.volume(sys, i);
+                    (vr.is_finite() && vr > 0.0).then_some(vr)
                 } else {
                     None
                 };
