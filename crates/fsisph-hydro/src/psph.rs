@@ -388,9 +388,8 @@ where
             out.dvdt[i] = *dv;
             out.dudt[i] = *du;
         }
-        let kins: Vec<KinAcc<D>> = accs.into_iter().map(|a| a.2).collect();
         let rho = sys.particles.rho();
-        finish_kinematics(sys, &self.ideal_h, &kins, |i| 1.0 / rho[i], out);
+        finish_kinematics(sys, &self.ideal_h, &accs, |a| &a.2, |i| 1.0 / rho[i], out);
         self.grad_v_next.clone_from(&out.grad_v);
         crate::fsisph::kinematics::check_derivatives(sys, out)
     }

@@ -78,10 +78,14 @@ impl<const D: usize> KinAcc<D> {
 
 /// Fill grad_v (A M⁻¹ when M is well conditioned and there are more than 2^D neighbours,
 /// else A·`fallback(i)`), drhodt = −ρ tr(∇v), h_ideal, max_q, max_vij and dxdt = v.
-pub(crate) fn finish_kinematics<const D: usize>(
+/// `accs` is any slice of per-particle accumulators and `kin` picks the [`KinAcc`] out of
+/// one, so a formulation's larger accumulator needs no copy of its kinematic part (at 1e6
+/// particles in 3-D that copy was 176 MB).
+pub(crate) fn finish_kinematics<const D: usize, A: Sync>(
     sys: &HydroSystem<'_, D>,
     ideal: &IdealH,
-    accs: &[KinAcc<D>],
+    accs: &[A],
+    kin: impl Fn(&A) -> &KinAcc<D> + Sync,
     fallback: impl Fn(usize) -> f64 + Sync,
     out: &mut Derivatives<D>,
 ) where
@@ -95,7 +99,7 @@ pub(crate) fn finish_kinematics<const D: usize>(
         .zip(out.drhodt.par_iter_mut())
         .enumerate()
         .for_each(|(i, (g, dr))| {
-            let a = &accs[i];
+            let a = kin(&accs[i]);
             let corrected = if a.n_nb > two_d && Dim::<D>::determinant(&a.m).abs() > 1e-10 {
                 Dim::<D>::inverse(&a.m).map(|minv| a.a * minv)
             } else {
@@ -105,14 +109,15 @@ pub(crate) fn finish_kinematics<const D: usize>(
             *dr = -rho[i] * g.trace();
         });
     out.h_ideal.par_iter_mut().enumerate().for_each(|(i, hn)| {
+        let m = kin(&accs[i]).moment;
         let z = match D {
-            1 => accs[i].moment,
-            2 => accs[i].moment.sqrt(),
-            _ => accs[i].moment.cbrt(),
+            1 => m,
+            2 => m.sqrt(),
+            _ => m.cbrt(),
         };
         *hn = ideal.relax(h[i], z);
     });
-    for (i, a) in accs.iter().enumerate() {
+    for (i, a) in accs.iter().map(&kin).enumerate() {
         out.max_q[i] = a.max_q;
         // sqrt is monotonic and correctly rounded: sqrt(max) = max(sqrt), bitwise.
         out.max_vij[i] = a.max_vij2.sqrt();

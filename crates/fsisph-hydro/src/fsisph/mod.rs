@@ -974,8 +974,7 @@ where
             cache.evaluate(this.config.pair_cache, n, n_real, body!(false))
         };
         self.cache = cache;
-        let kins: Vec<KinAcc<D>> = accs.iter().map(|a| a.kin).collect();
-        finish_kinematics(sys, &self.ideal_h, &kins, |_| 1.0, out);
+        finish_kinematics(sys, &self.ideal_h, &accs, |a| &a.kin, |_| 1.0, out);
         for (i, a) in accs.iter().enumerate() {
             out.dvdt[i] = a.dv;
             out.dudt[i] = a.du;
