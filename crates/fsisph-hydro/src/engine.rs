@@ -251,28 +251,60 @@ impl PairCache {
         n_real: usize,
         body: impl Fn(usize, Option<&mut Vec<f64>>) -> T + Sync,
     ) -> Vec<T> {
-        if !enabled {
+        let mut all = Vec::new();
+        self.evaluate_chunked(enabled, n, n_real, n_real, body, |_, v| all = v);
+        all
+    }
+
+    /// As [`PairCache::evaluate`], in consecutive chunks of about `chunk` particles (rounded
+    /// up to whole cache blocks): each chunk is evaluated in parallel and handed to
+    /// `sink(first_index, values)` before the next one starts, so only one chunk's values
+    /// exist at a time (a formulation's per-particle accumulators can be far larger than
+    /// its outputs). The values, and the cache, are the same whatever the chunk size.
+    pub fn evaluate_chunked<T: Send>(
+        &mut self,
+        enabled: bool,
+        n: usize,
+        n_real: usize,
+        chunk: usize,
+        body: impl Fn(usize, Option<&mut Vec<f64>>) -> T + Sync,
+        mut sink: impl FnMut(usize, Vec<T>),
+    ) {
+        let chunk = chunk.div_ceil(CACHE_BLOCK).max(1) * CACHE_BLOCK;
+        if enabled {
+            self.blocks
+                .resize_with(n_real.div_ceil(CACHE_BLOCK), Vec::new);
+        } else {
             self.blocks = Vec::new();
             self.shape = None;
-            return (0..n_real).into_par_iter().map(|i| body(i, None)).collect();
         }
-        self.blocks
-            .resize_with(n_real.div_ceil(CACHE_BLOCK), Vec::new);
-        let out = self
-            .blocks
-            .par_iter_mut()
-            .enumerate()
-            .flat_map_iter(|(b, pairs)| {
-                pairs.clear();
-                let range = b * CACHE_BLOCK..((b + 1) * CACHE_BLOCK).min(n_real);
-                let body = &body;
-                range
-                    .map(move |i| body(i, Some(&mut *pairs)))
-                    .collect::<Vec<_>>()
-            })
-            .collect();
-        self.shape = Some((n, n_real));
-        out
+        let body = &body;
+        let mut lo = 0;
+        while lo < n_real {
+            let hi = (lo + chunk).min(n_real);
+            let values = if enabled {
+                let b0 = lo / CACHE_BLOCK;
+                self.blocks[b0..hi.div_ceil(CACHE_BLOCK)]
+                    .par_iter_mut()
+                    .enumerate()
+                    .flat_map_iter(|(k, pairs)| {
+                        pairs.clear();
+                        let b = b0 + k;
+                        let range = b * CACHE_BLOCK..((b + 1) * CACHE_BLOCK).min(n_real);
+                        range
+                            .map(move |i| body(i, Some(&mut *pairs)))
+                            .collect::<Vec<_>>()
+                    })
+                    .collect()
+            } else {
+                (lo..hi).into_par_iter().map(|i| body(i, None)).collect()
+            };
+            sink(lo, values);
+            lo = hi;
+        }
+        if enabled {
+            self.shape = Some((n, n_real));
+        }
     }
 
     /// The compatible pass: `out[i] = Σ_j term(i, j, values_ij)` over the pairs of each real
@@ -335,5 +367,44 @@ impl PairCache {
                     slow(i0, chunk);
                 }
             });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A chunked evaluation hands over the same values in the same order, and leaves the
+    /// same cache, as one evaluation over all particles, for any chunk size (including ones
+    /// that are not whole cache blocks and one larger than the particle count).
+    #[test]
+    fn chunked_evaluation_equals_the_whole_one() {
+        let (n, n_real) = (1000, 777);
+        // Particle i caches i % 5 + 1 values, so the blocks have uneven lengths.
+        let body = |i: usize, cache: Option<&mut Vec<f64>>| {
+            if let Some(c) = cache {
+                c.extend((0..i % 5 + 1).map(|k| (i * 10 + k) as f64));
+            }
+            (i as f64).sqrt()
+        };
+        for enabled in [false, true] {
+            let mut whole = PairCache::default();
+            let want = whole.evaluate(enabled, n, n_real, body);
+            assert_eq!(want.len(), n_real);
+            for chunk in [1, 100, 128, 300, 777, 5000] {
+                let mut c = PairCache::default();
+                let mut got = Vec::new();
+                let mut starts = Vec::new();
+                c.evaluate_chunked(enabled, n, n_real, chunk, body, |lo, v| {
+                    assert_eq!(lo, got.len(), "chunks arrive in order");
+                    starts.push(lo);
+                    got.extend(v);
+                });
+                assert_eq!(got, want, "chunk {chunk}");
+                assert!(starts.iter().all(|s| s % CACHE_BLOCK == 0), "{starts:?}");
+                assert_eq!(c.shape, whole.shape);
+                assert_eq!(c.blocks, whole.blocks, "chunk {chunk}");
+            }
+        }
     }
 }

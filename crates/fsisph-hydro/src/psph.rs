@@ -389,7 +389,15 @@ where
             out.dudt[i] = *du;
         }
         let rho = sys.particles.rho();
-        finish_kinematics(sys, &self.ideal_h, &accs, |a| &a.2, |i| 1.0 / rho[i], out);
+        finish_kinematics(
+            sys,
+            &self.ideal_h,
+            0,
+            &accs,
+            |a| &a.2,
+            |i| 1.0 / rho[i],
+            out,
+        );
         self.grad_v_next.clone_from(&out.grad_v);
         crate::fsisph::kinematics::check_derivatives(sys, out)
     }

@@ -78,12 +78,14 @@ impl<const D: usize> KinAcc<D> {
 
 /// Fill grad_v (A M⁻¹ when M is well conditioned and there are more than 2^D neighbours,
 /// else A·`fallback(i)`), drhodt = −ρ tr(∇v), h_ideal, max_q, max_vij and dxdt = v.
-/// `accs` is any slice of per-particle accumulators and `kin` picks the [`KinAcc`] out of
-/// one, so a formulation's larger accumulator needs no copy of its kinematic part (at 1e6
-/// particles in 3-D that copy was 176 MB).
+/// `accs` holds the per-particle accumulators of the real particles `lo..lo + accs.len()`
+/// (a chunk or all of them) and `kin` picks the [`KinAcc`] out of one, so a formulation's
+/// larger accumulator needs no copy of its kinematic part (at 1e6 particles in 3-D that copy
+/// was 176 MB).
 pub(crate) fn finish_kinematics<const D: usize, A: Sync>(
     sys: &HydroSystem<'_, D>,
     ideal: &IdealH,
+    lo: usize,
     accs: &[A],
     kin: impl Fn(&A) -> &KinAcc<D> + Sync,
     fallback: impl Fn(usize) -> f64 + Sync,
@@ -94,12 +96,15 @@ pub(crate) fn finish_kinematics<const D: usize, A: Sync>(
     let part = sys.particles;
     let (rho, h, vel) = (part.rho(), part.h(), part.vel());
     let two_d = 1usize << D;
-    out.grad_v
+    let range = lo..lo + accs.len();
+    out.grad_v[range.clone()]
         .par_iter_mut()
-        .zip(out.drhodt.par_iter_mut())
+        .zip(out.drhodt[range.clone()].par_iter_mut())
+        .zip(accs)
         .enumerate()
-        .for_each(|(i, (g, dr))| {
-            let a = kin(&accs[i]);
+        .for_each(|(k, ((g, dr), a))| {
+            let i = lo + k;
+            let a = kin(a);
             let corrected = if a.n_nb > two_d && Dim::<D>::determinant(&a.m).abs() > 1e-10 {
                 Dim::<D>::inverse(&a.m).map(|minv| a.a * minv)
             } else {
@@ -108,16 +113,21 @@ pub(crate) fn finish_kinematics<const D: usize, A: Sync>(
             *g = corrected.unwrap_or(a.a * fallback(i));
             *dr = -rho[i] * g.trace();
         });
-    out.h_ideal.par_iter_mut().enumerate().for_each(|(i, hn)| {
-        let m = kin(&accs[i]).moment;
-        let z = match D {
-            1 => m,
-            2 => m.sqrt(),
-            _ => m.cbrt(),
-        };
-        *hn = ideal.relax(h[i], z);
-    });
-    for (i, a) in accs.iter().map(&kin).enumerate() {
+    out.h_ideal[range.clone()]
+        .par_iter_mut()
+        .zip(accs)
+        .enumerate()
+        .for_each(|(k, (hn, a))| {
+            let i = lo + k;
+            let m = kin(a).moment;
+            let z = match D {
+                1 => m,
+                2 => m.sqrt(),
+                _ => m.cbrt(),
+            };
+            *hn = ideal.relax(h[i], z);
+        });
+    for (i, a) in range.zip(accs.iter().map(&kin)) {
         out.max_q[i] = a.max_q;
         // sqrt is monotonic and correctly rounded: sqrt(max) = max(sqrt), bitwise.
         out.max_vij[i] = a.max_vij2.sqrt();

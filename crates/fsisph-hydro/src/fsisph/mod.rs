@@ -110,6 +110,12 @@ struct PairAccel<const D: usize> {
     cond: ConditionKind,
 }
 
+/// Particles per chunk of the force loop's accumulators (`PairCache::evaluate_chunked`):
+/// at ~0.5 KB per accumulator in 3-D about 16 MB in flight, against 0.5 GB at 1e6
+/// particles if all existed at once; large enough that a chunk's parallel loop amortises
+/// its fork and join.
+const EVAL_CHUNK: usize = 1 << 15;
+
 #[derive(Clone, Copy)]
 struct Acc<const D: usize> {
     dv: Vector<D>,
@@ -968,61 +974,82 @@ where
                 }
             };
         }
-        let accs = if full {
-            cache.evaluate(this.config.pair_cache, n, n_real, body!(true))
-        } else {
-            cache.evaluate(this.config.pair_cache, n, n_real, body!(false))
-        };
-        self.cache = cache;
-        finish_kinematics(sys, &self.ideal_h, &accs, |a| &a.kin, |_| 1.0, out);
-        for (i, a) in accs.iter().enumerate() {
-            out.dvdt[i] = a.dv;
-            out.dudt[i] = a.du;
-            // Eq. 11 with the corrected sign (spec §1.12 item 1), plus eq. 22.
-            out.drhodt[i] = 2.0 * rho[i] * a.div + a.drho_diff;
-        }
-        self.interface_pairs
-            .store(accs.iter().map(|a| a.n_iface).sum(), Ordering::Relaxed);
-        if strength {
-            let stress = part.stress().unwrap_or(&[]);
-            let mut dsdt = vec![SymTensor::<D>::zeros(); n_real];
-            dsdt.par_iter_mut().enumerate().for_each(|(i, ds)| {
-                if !self.solid[mat[i].index()] {
-                    return;
-                }
-                let a = &accs[i];
-                // Same-material velocity gradient, locally corrected (spec §1.6), then the
-                // Jaumann rate (paper eq. 7 with its corrections, spec §6).
-                let det = Dim::<D>::determinant(&a.m_loc);
-                let l = if a.kin.n_nb > (1 << D) && det.abs() > 1e-2 {
-                    Dim::<D>::inverse(&a.m_loc).map_or(a.a_loc, |mi| a.a_loc * mi)
-                } else {
-                    a.a_loc
-                };
-                *ds = jaumann_rate(&l, &stress[i], self.shear[i]);
-            });
-            out.dsdt = Some(dsdt);
-        } else {
-            out.dsdt = None;
-        }
-        if multi {
-            self.normal_next = accs
-                .iter()
-                .map(|a| {
+        // The accumulators (up to ~0.5 KB per particle in 3-D) exist one chunk at a time:
+        // each chunk is finished into the outputs before the next is evaluated.
+        let stress = part.stress().unwrap_or(&[]);
+        let mut dsdt = strength.then(|| vec![SymTensor::<D>::zeros(); n_real]);
+        let mut normal_next = Vec::with_capacity(if multi { n_real } else { 0 });
+        let mut smooth_next = Vec::with_capacity(if multi { n_real } else { 0 });
+        let mut grad_p_next = Vec::with_capacity(if need_gp { n_real } else { 0 });
+        let mut n_iface = 0usize;
+        let out_ref = &mut *out;
+        let sink = |lo: usize, accs: Vec<Acc<D>>| {
+            finish_kinematics(sys, &this.ideal_h, lo, &accs, |a| &a.kin, |_| 1.0, out_ref);
+            for (k, a) in accs.iter().enumerate() {
+                let i = lo + k;
+                out_ref.dvdt[i] = a.dv;
+                out_ref.dudt[i] = a.du;
+                // Eq. 11 with the corrected sign (spec §1.12 item 1), plus eq. 22.
+                out_ref.drhodt[i] = 2.0 * rho[i] * a.div + a.drho_diff;
+            }
+            n_iface += accs.iter().map(|a| a.n_iface).sum::<usize>();
+            if let Some(dsdt) = dsdt.as_mut() {
+                dsdt[lo..lo + accs.len()]
+                    .par_iter_mut()
+                    .zip(&accs)
+                    .enumerate()
+                    .for_each(|(k, (ds, a))| {
+                        let i = lo + k;
+                        if !this.solid[mat[i].index()] {
+                            return;
+                        }
+                        // Same-material velocity gradient, locally corrected (spec §1.6), then
+                        // the Jaumann rate (paper eq. 7 with its corrections, spec §6).
+                        let det = Dim::<D>::determinant(&a.m_loc);
+                        let l = if a.kin.n_nb > (1 << D) && det.abs() > 1e-2 {
+                            Dim::<D>::inverse(&a.m_loc).map_or(a.a_loc, |mi| a.a_loc * mi)
+                        } else {
+                            a.a_loc
+                        };
+                        *ds = jaumann_rate(&l, &stress[i], this.shear[i]);
+                    });
+            }
+            if multi {
+                normal_next.extend(accs.iter().map(|a| {
                     let nn = a.normal.norm();
                     if nn > 0.0 { a.normal / nn } else { a.normal }
-                })
-                .collect();
-            self.smooth_next = accs
-                .iter()
-                .map(|a| {
+                }));
+                smooth_next.extend(accs.iter().map(|a| {
                     if a.sm_den > 0.0 {
                         a.sm_num / a.sm_den
                     } else {
                         0.0
                     }
-                })
-                .collect();
+                }));
+            }
+            if need_gp {
+                // ∇P = M̃⁻ᵀ ∇P̃ (spec §1.4), exact for a linear pressure field.
+                grad_p_next.extend(accs.iter().map(|a| {
+                    if a.kin.n_nb > (1 << D) && Dim::<D>::determinant(&a.kin.m).abs() > 1e-2 {
+                        Dim::<D>::inverse(&a.kin.m).map_or(a.gp, |mi| mi.transpose() * a.gp)
+                    } else {
+                        a.gp
+                    }
+                }));
+            }
+        };
+        let pc = this.config.pair_cache;
+        if full {
+            cache.evaluate_chunked(pc, n, n_real, EVAL_CHUNK, body!(true), sink);
+        } else {
+            cache.evaluate_chunked(pc, n, n_real, EVAL_CHUNK, body!(false), sink);
+        }
+        self.cache = cache;
+        self.interface_pairs.store(n_iface, Ordering::Relaxed);
+        out.dsdt = dsdt;
+        if multi {
+            self.normal_next = normal_next;
+            self.smooth_next = smooth_next;
         } else {
             self.normal_next.clear();
             self.smooth_next.clear();
@@ -1031,17 +1058,7 @@ where
                 .for_each(|x| *x = Vector::<D>::zeros());
         }
         if need_gp {
-            // ∇P = M̃⁻ᵀ ∇P̃ (spec §1.4), exact for a linear pressure field.
-            self.grad_p_next = accs
-                .iter()
-                .map(|a| {
-                    if a.kin.n_nb > (1 << D) && Dim::<D>::determinant(&a.kin.m).abs() > 1e-2 {
-                        Dim::<D>::inverse(&a.kin.m).map_or(a.gp, |mi| mi.transpose() * a.gp)
-                    } else {
-                        a.gp
-                    }
-                })
-                .collect();
+            self.grad_p_next = grad_p_next;
         } else {
             self.grad_p_next.clear();
         }
