@@ -144,7 +144,7 @@ pub fn problems() -> Vec<Problem> {
                 .collect(),
             kernels: kernel_set(),
             kernel_rungs: 1,
-            targets: &[0.5, 0.3],
+            targets: &[0.5, 0.3, 0.25],
         },
         Problem {
             name: "water-air-tube",

@@ -9,7 +9,7 @@
 use rayon::prelude::*;
 use sph_core::Vector;
 use sph_kernels::Kernel;
-use sph_neighbors::{Domain, NeighborList};
+use sph_neighbors::{MinImage, NeighborList};
 
 /// Geometry and kernel values of one pair (i, j), seen from i.
 ///
@@ -49,8 +49,8 @@ pub struct PairGeometry<'a, const D: usize, K> {
     pub h: &'a [f64],
     /// Neighbour table over the same particles.
     pub neighbors: &'a NeighborList,
-    /// Periodicity.
-    pub domain: &'a Domain<D>,
+    /// Periodicity: the domain's minimum image, precomputed (`Domain::min_image`).
+    pub domain: MinImage<D>,
     /// Kernel.
     pub kernel: &'a K,
     /// 1/h per particle when the formulation keeps it (saves a division per pair); `None`
@@ -76,7 +76,7 @@ impl<'a, const D: usize, K: Kernel<D>> PairGeometry<'a, D, K> {
             pos: sys.particles.pos(),
             h: sys.particles.h(),
             neighbors: sys.neighbors,
-            domain: sys.domain,
+            domain: sys.domain.min_image(),
             kernel,
             inv_h: None,
         }

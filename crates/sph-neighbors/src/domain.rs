@@ -86,6 +86,22 @@ impl<const D: usize> Domain<D> {
         d
     }
 
+    /// The minimum-image rule of this domain with the box lengths computed once, for pair
+    /// loops: [`MinImage::displacement`] gives bitwise the same r_ij as
+    /// [`Self::displacement`] with fewer operations per pair (no per-axis flag, no
+    /// `hi − lo` per call).
+    pub fn min_image(&self) -> MinImage<D> {
+        let mut len = [0.0; D];
+        let mut half = [f64::INFINITY; D];
+        for a in 0..D {
+            if self.periodic[a] {
+                len[a] = self.hi[a] - self.lo[a];
+                half[a] = 0.5 * len[a];
+            }
+        }
+        MinImage { len, half }
+    }
+
     /// Wrap a position into `[lo, hi)` along the periodic axes (open axes are unchanged).
     ///
     /// Useful for integrators that let particles drift through a periodic face before the next
@@ -202,4 +218,40 @@ pub(crate) fn norm2<const D: usize>(d: &Vector<D>) -> f64 {
         s += d[a] * d[a];
     }
     s
+}
+
+/// The minimum image of a [`Domain`], precomputed for pair loops ([`Domain::min_image`]).
+///
+/// Along a periodic axis of length L it holds L and L/2; along an open axis L/2 is +∞, so
+/// the wrap never triggers and the displacement is the plain difference. The comparisons and
+/// the `± L` are the operations of [`Domain::displacement`], so the results are bitwise equal.
+///
+/// ```
+/// use sph_core::Vector;
+/// use sph_neighbors::Domain;
+///
+/// let d = Domain::<2>::new(Vector::<2>::new(0.0, 0.0), Vector::<2>::new(1.0, 1.0), [true, false]);
+/// let (a, b) = (Vector::<2>::new(0.05, 0.0), Vector::<2>::new(0.95, 2.0));
+/// assert_eq!(d.min_image().displacement(&a, &b), d.displacement(&a, &b));
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MinImage<const D: usize> {
+    len: [f64; D],
+    half: [f64; D],
+}
+
+impl<const D: usize> MinImage<D> {
+    /// r_i − r_j with the minimum image along periodic axes (as [`Domain::displacement`]).
+    #[inline(always)]
+    pub fn displacement(&self, ri: &Vector<D>, rj: &Vector<D>) -> Vector<D> {
+        let mut d = ri - rj;
+        for a in 0..D {
+            if d[a] > self.half[a] {
+                d[a] -= self.len[a];
+            } else if d[a] < -self.half[a] {
+                d[a] += self.len[a];
+            }
+        }
+        d
+    }
 }

@@ -80,7 +80,7 @@ mod verlet;
 
 pub use auto::AutoSearch;
 pub use cell_list::CellList;
-pub use domain::Domain;
+pub use domain::{Domain, MinImage};
 pub use error::NeighborError;
 pub use kdtree::KdTree;
 pub use list::{FillStrategy, NeighborList};

@@ -116,3 +116,35 @@ proptest! {
         both(&c)?;
     }
 }
+
+/// `Domain::min_image` is the same minimum image as `Domain::displacement`, bit for bit, for
+/// every ordered pair of a cloud (the pair loops rely on it: the neighbour search and the
+/// hydro must see the same r_ij).
+fn min_image_matches<const D: usize>(c: &Case<D>) -> Result<(), TestCaseError>
+where
+    Dim<D>: Dimension<D>,
+{
+    let m = c.domain.min_image();
+    for a in &c.pos {
+        for b in &c.pos {
+            let (x, y) = (m.displacement(a, b), c.domain.displacement(a, b));
+            for k in 0..D {
+                prop_assert_eq!(x[k].to_bits(), y[k].to_bits());
+            }
+        }
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    #[test]
+    fn min_image_is_the_domain_displacement(
+        c1 in case::<1>(40), c2 in case::<2>(60), c3 in case::<3>(60)
+    ) {
+        min_image_matches(&c1)?;
+        min_image_matches(&c2)?;
+        min_image_matches(&c3)?;
+    }
+}
