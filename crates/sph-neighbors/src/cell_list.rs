@@ -567,9 +567,10 @@ fn scan_min_image<const D: usize>(
     out: &mut [u32],
     mut cur: usize,
 ) -> usize {
+    let min_image = domain.min_image();
     for (k, (&rj2, &j)) in run.r2.iter().zip(run.idx).enumerate() {
         let pj = Vector::<D>::from_fn(|a, _| run.xs[a][k]);
-        let d2 = norm2(&domain.displacement(pi, &pj));
+        let d2 = norm2(&min_image.displacement(pi, &pj));
         if d2 < ri2 || d2 < rj2 {
             out[cur] = j;
             cur += 1;

@@ -69,27 +69,15 @@ impl<const D: usize> Domain<D> {
     /// (−L, L) for particles inside the box) is moved by one period when |d| > L/2. The exact
     /// floating-point operations, `(x_i − x_j) − L` or `(x_i − x_j) + L`, are the ones the cell
     /// list uses for a wrapped stencil cell, so both give bitwise the same r_ij for every pair.
+    /// In loops over many pairs, take [`Self::min_image`] once instead.
     #[inline]
     pub fn displacement(&self, ri: &Vector<D>, rj: &Vector<D>) -> Vector<D> {
-        let mut d = ri - rj;
-        for a in 0..D {
-            if self.periodic[a] {
-                let l = self.hi[a] - self.lo[a];
-                let half = 0.5 * l;
-                if d[a] > half {
-                    d[a] -= l;
-                } else if d[a] < -half {
-                    d[a] += l;
-                }
-            }
-        }
-        d
+        self.min_image().displacement(ri, rj)
     }
 
-    /// The minimum-image rule of this domain with the box lengths computed once, for pair
-    /// loops: [`MinImage::displacement`] gives bitwise the same r_ij as
-    /// [`Self::displacement`] with fewer operations per pair (no per-axis flag, no
-    /// `hi − lo` per call).
+    /// The minimum-image rule of this domain with L and L/2 computed once, for pair loops:
+    /// [`MinImage::displacement`] is the rule itself ([`Self::displacement`] builds one per
+    /// call).
     pub fn min_image(&self) -> MinImage<D> {
         let mut len = [0.0; D];
         let mut half = [f64::INFINITY; D];
@@ -223,8 +211,9 @@ pub(crate) fn norm2<const D: usize>(d: &Vector<D>) -> f64 {
 /// The minimum image of a [`Domain`], precomputed for pair loops ([`Domain::min_image`]).
 ///
 /// Along a periodic axis of length L it holds L and L/2; along an open axis L/2 is +∞, so
-/// the wrap never triggers and the displacement is the plain difference. The comparisons and
-/// the `± L` are the operations of [`Domain::displacement`], so the results are bitwise equal.
+/// the wrap never triggers and the displacement is the plain difference. The `± L` are the
+/// operations the cell list uses for a wrapped stencil cell, so both give bitwise the same
+/// r_ij for every pair.
 ///
 /// ```
 /// use sph_core::Vector;

@@ -69,6 +69,7 @@ where
         let tree: ImmutableKdTree<f64, D> = ImmutableKdTree::new_from_slice(&pts)
             .expect("kiddo construction cannot fail on finite, validated coordinates");
         let box_size: [f64; D] = std::array::from_fn(|a| domain.length(a));
+        let min_image = domain.min_image();
 
         // Gather: row i = { j ≠ i : |r_ij| < R_i }, ascending.
         let gather_row = |i: usize, buf: &mut Vec<u32>| {
@@ -77,7 +78,7 @@ where
             let ri2 = radii[i] * radii[i];
             let q2 = ri2 * QUERY_INFLATION;
             let mut accept = |j: u32| {
-                if j as usize != i && norm2(&domain.displacement(&pi, &pos[j as usize])) < ri2 {
+                if j as usize != i && norm2(&min_image.displacement(&pi, &pos[j as usize])) < ri2 {
                     buf.push(j);
                 }
             };

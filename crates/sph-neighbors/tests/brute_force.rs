@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{Case, brute_force, case, sorted_rows};
+use common::{Case, brute_force, case, reference_min_image, sorted_rows};
 use proptest::prelude::*;
 use sph_core::{Dim, Dimension};
 use sph_neighbors::{
@@ -117,9 +117,11 @@ proptest! {
     }
 }
 
-/// `Domain::min_image` is the same minimum image as `Domain::displacement`, bit for bit, for
-/// every ordered pair of a cloud (the pair loops rely on it: the neighbour search and the
-/// hydro must see the same r_ij).
+/// `Domain::min_image` (the compare-and-shift the pair loops use) gives, bit for bit, the
+/// minimum image of the independent rounding reference for every ordered pair of a cloud:
+/// inside the box |d| < L, so d/L rounds to −1, 0 or 1 and d − L·round(d/L) is exactly
+/// d − L, d or d + L; exact ties |d| = L/2, where the two rules may differ, have probability
+/// zero for random positions. `Domain::displacement` delegates to it, so it is checked too.
 fn min_image_matches<const D: usize>(c: &Case<D>) -> Result<(), TestCaseError>
 where
     Dim<D>: Dimension<D>,
@@ -127,9 +129,19 @@ where
     let m = c.domain.min_image();
     for a in &c.pos {
         for b in &c.pos {
-            let (x, y) = (m.displacement(a, b), c.domain.displacement(a, b));
+            let x = m.displacement(a, b);
+            let y = reference_min_image(&c.domain, a, b);
+            let z = c.domain.displacement(a, b);
             for k in 0..D {
-                prop_assert_eq!(x[k].to_bits(), y[k].to_bits());
+                prop_assert_eq!(
+                    x[k].to_bits(),
+                    y[k].to_bits(),
+                    "axis {}: {} vs {}",
+                    k,
+                    x[k],
+                    y[k]
+                );
+                prop_assert_eq!(x[k].to_bits(), z[k].to_bits());
             }
         }
     }

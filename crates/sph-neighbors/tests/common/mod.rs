@@ -7,6 +7,24 @@ use proptest::prelude::*;
 use sph_core::Vector;
 use sph_neighbors::{Domain, NeighborList};
 
+/// r_i − r_j with the minimum image by rounding d/L to the nearest integer along periodic
+/// axes (written independently of the crate's compare-and-shift).
+#[allow(dead_code)] // not every test binary that includes this module uses it
+pub fn reference_min_image<const D: usize>(
+    domain: &Domain<D>,
+    ri: &Vector<D>,
+    rj: &Vector<D>,
+) -> Vector<D> {
+    let mut d = ri - rj;
+    for a in 0..D {
+        if domain.periodic[a] {
+            let l = domain.hi[a] - domain.lo[a];
+            d[a] -= l * (d[a] / l).round();
+        }
+    }
+    d
+}
+
 /// Brute-force reference, written independently of the crate: minimum image by rounding
 /// d/L to the nearest integer (not the crate's compare-and-shift), squared distance by
 /// nalgebra, rows ascending.
@@ -22,13 +40,7 @@ pub fn brute_force<const D: usize>(
             if i == j {
                 continue;
             }
-            let mut d = pos[i] - pos[j];
-            for a in 0..D {
-                if domain.periodic[a] {
-                    let l = domain.hi[a] - domain.lo[a];
-                    d[a] -= l * (d[a] / l).round();
-                }
-            }
+            let d = reference_min_image(domain, &pos[i], &pos[j]);
             let r = radii[i].max(radii[j]);
             if d.norm_squared() < r * r {
                 rows[i].push(j as u32);
