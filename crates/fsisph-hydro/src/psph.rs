@@ -261,24 +261,28 @@ where
         let nu = D as f64;
         let w0 = self.kernel.w(0.0);
         // P̄, ∂P̄/∂h, n̄, ∂n̄/∂h in one gather loop (spec §3.2), ∂W/∂h = −(ν W + q w'/h^ν)/h.
+        // The factors ν, 1/h^ν and 1/h are the same for every pair of row i, so the loop sums
+        // Σ x_j W and Σ x_j q w' (and the same without x_j) and ∂/∂h is assembled once per
+        // particle: no division per pair.
         let sums: Vec<(f64, f64)> = (0..n_real)
             .into_par_iter()
             .map(|i| {
                 let hd = pow_d::<D>(h[i]);
                 let self_w = w0 / hd;
                 let x_i = gm1[mat[i].index()] * mass[i] * u[i];
-                let mut pb = x_i * self_w;
-                let mut dpb = -nu * self_w / h[i] * x_i;
-                let mut nb = self_w;
-                let mut dnb = -nu * self_w / h[i];
+                let (mut xw, mut xqw, mut sw, mut sqw) = (0.0, 0.0, 0.0, 0.0);
                 geo.for_each_pair(i, |p| {
-                    let dwdh = -(nu * p.w_i + p.q_i * p.dwdq_i / hd) / h[i];
+                    let qw = p.q_i * p.dwdq_i;
                     let x_j = gm1[mat[p.j].index()] * mass[p.j] * u[p.j];
-                    pb += x_j * p.w_i;
-                    dpb += x_j * dwdh;
-                    nb += p.w_i;
-                    dnb += dwdh;
+                    xw += x_j * p.w_i;
+                    xqw += x_j * qw;
+                    sw += p.w_i;
+                    sqw += qw;
                 });
+                let pb = x_i * self_w + xw;
+                let dpb = -(nu * (x_i * self_w + xw) + xqw / hd) / h[i];
+                let nb = self_w + sw;
+                let dnb = -(nu * (self_w + sw) + sqw / hd) / h[i];
                 let f = 1.0 + h[i] / (nu * nb) * dnb;
                 let g = gm1[mat[i].index()];
                 let corr = if f.abs() > 1e-12 && g > 0.0 {
