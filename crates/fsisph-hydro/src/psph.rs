@@ -280,9 +280,9 @@ where
                     sqw += qw;
                 });
                 let pb = x_i * self_w + xw;
-                let dpb = -(nu * (x_i * self_w + xw) + xqw / hd) / h[i];
+                let dpb = -(nu * pb + xqw / hd) / h[i];
                 let nb = self_w + sw;
-                let dnb = -(nu * (self_w + sw) + sqw / hd) / h[i];
+                let dnb = -(nu * nb + sqw / hd) / h[i];
                 let f = 1.0 + h[i] / (nu * nb) * dnb;
                 let g = gm1[mat[i].index()];
                 let corr = if f.abs() > 1e-12 && g > 0.0 {

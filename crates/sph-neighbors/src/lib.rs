@@ -55,10 +55,11 @@
 //! for &j in cells.row(0) {
 //!     assert!(cells.row(j as usize).contains(&0));
 //! }
-//! // Pair loops get r_ij by the minimum image.
+//! // Pair loops get r_ij by the minimum image, taken from the domain once per loop.
 //! let i = 0;
+//! let min_image = domain.min_image();
 //! for &j in cells.row(i) {
-//!     let r = domain.displacement(&pos[i], &pos[j as usize]);
+//!     let r = min_image.displacement(&pos[i], &pos[j as usize]);
 //!     assert!(r.norm() < radii[i].max(radii[j as usize]));
 //! }
 //! # tree.sort_rows();

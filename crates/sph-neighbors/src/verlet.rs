@@ -115,10 +115,11 @@ where
         if self.ref_domain.as_ref() != Some(domain) || pos.len() != self.ref_pos.len() {
             return Ok(None);
         }
+        let min_image = domain.min_image();
         let dx2 = pos
             .par_iter()
             .zip(&self.ref_pos)
-            .map(|(p, p0)| norm2(&domain.displacement(p, p0)))
+            .map(|(p, p0)| norm2(&min_image.displacement(p, p0)))
             .reduce(|| 0.0, f64::max);
         let dr = radii
             .par_iter()
