@@ -82,6 +82,13 @@ fn variants() -> Vec<(&'static str, FsisphConfig)> {
         volume_gradient_weights: false,
     };
     out.push(("hllc modulus/averaged/normals", c));
+    for (name, mut c) in [
+        ("paper+linear-correction", FsisphConfig::paper()),
+        ("hllc+linear-correction", FsisphConfig::hllc()),
+    ] {
+        c.linear_correction = true;
+        out.push((name, c));
+    }
     out
 }
 
@@ -140,14 +147,17 @@ fn one_evaluation_conserves_momentum_and_energy_for_every_option() {
 /// 1000 RK2 steps of the periodic two-material scene (no boundaries): total energy to
 /// |ΔE/E| < 1e-12 (validation.md §10.1 asks 1e-10; a compatible scheme loses only the
 /// round-off of the per-particle sums, ~1e-16 per step) and momentum to round-off, for both
-/// energy partitions.
+/// energy partitions, both presets, and the hllc preset with the linear gradient correction.
 #[test]
 fn thousand_steps_conserve_energy_with_both_partitions() {
+    let mut linear = FsisphConfig::hllc();
+    linear.linear_correction = true;
     for partition in [EnergyPartition::PaperFij, EnergyPartition::DefectSplit] {
-        for base in [FsisphConfig::paper(), FsisphConfig::hllc()] {
+        for base in [FsisphConfig::paper(), FsisphConfig::hllc(), linear.clone()] {
             let (p, materials, domain) = scene(12, 11);
             let mut cfg = base;
             cfg.energy_partition = partition;
+            let cfg_linear = cfg.linear_correction;
             let f = AnyForm::<2>::with_config(cfg, viscosity(4.0));
             let mut sim = Simulation::new(
                 p,
@@ -176,8 +186,9 @@ fn thousand_steps_conserve_energy_with_both_partitions() {
             let de = ((sim.total_energy() - e0) / e0).abs();
             let dp = (sim.total_momentum() - p0).norm() / pscale;
             eprintln!(
-                "{} {partition:?}: t = {:.3e}, |dE/E| = {de:.2e} (worst step {worst_step:.1e}), |dP|/Σm|v| = {dp:.2e}",
+                "{} {partition:?} (linear correction {}): t = {:.3e}, |dE/E| = {de:.2e} (worst step {worst_step:.1e}), |dP|/Σm|v| = {dp:.2e}",
                 sim.formulation().name(),
+                cfg_linear,
                 sim.time()
             );
             assert!(de < 1e-12, "{partition:?}: dE/E = {de}");

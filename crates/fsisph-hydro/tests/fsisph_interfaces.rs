@@ -2,7 +2,7 @@
 //! advected contact discontinuity (density ratio 10 and 1000) in periodic boxes.
 
 mod fsisph_support;
-use fsisph_hydro::DensityUpdate;
+use fsisph_hydro::{DensityUpdate, FsisphConfig};
 use fsisph_support::*;
 use sph_core::{MaterialId, ParticleInit, Particles, Vector};
 use sph_eos::{EquationOfState, StiffenedGas};
@@ -20,7 +20,7 @@ struct Static {
 
 /// Water disk (radius 0.25, conformal rings of spacing dx) in an air lattice of spacing dx
 /// with the disk excluded, periodic box [−0.5, 0.5]², both at P0 = 1e5, run `steps` steps.
-fn static_disk(form: Form, n: usize, steps: usize) -> Result<Static, String> {
+fn static_disk(f: AnyForm<2>, n: usize, steps: usize) -> Result<Static, String> {
     let water_eos = StiffenedGas::new(4.4, 6.6e8).unwrap();
     let mut materials = Materials::new();
     let mut water = Material::fluid(Arc::new(water_eos));
@@ -61,7 +61,6 @@ fn static_disk(form: Form, n: usize, steps: usize) -> Result<Static, String> {
             });
         }
     }
-    let f = AnyForm::new(form, n_per_h, viscosity(n_per_h));
     let mut sim = Simulation::new(
         p,
         materials,
@@ -90,12 +89,21 @@ fn static_disk(form: Form, n: usize, steps: usize) -> Result<Static, String> {
     })
 }
 
+/// The formulation of the static-disk runs (n_per_h 4).
+fn disk_form(form: Form) -> AnyForm<2> {
+    AnyForm::new(form, 4.0, viscosity(4.0))
+}
+
 fn check_static(form: Form) {
-    match static_disk(form, 20, 1000) {
+    check_static_with(form, disk_form(form), form.label());
+}
+
+fn check_static_with(form: Form, f: AnyForm<2>, label: &str) {
+    match static_disk(f, 20, 1000) {
         Ok(r) => {
             eprintln!(
                 "{}: max|v| = {:.3e} = {:.2e} c_w, blip max|P−P0|/P0 = {:.3e}",
-                form.label(),
+                label,
                 r.max_v,
                 r.max_v / r.c_water,
                 r.blip
@@ -104,15 +112,15 @@ fn check_static(form: Form) {
                 assert!(
                     r.max_v < 1e-3 * r.c_water,
                     "{}: max |v| = {}",
-                    form.label(),
+                    label,
                     r.max_v
                 );
-                assert!(r.blip < 0.05, "{}: blip = {}", form.label(), r.blip);
+                assert!(r.blip < 0.05, "{}: blip = {}", label, r.blip);
             }
         }
         Err(e) => {
-            eprintln!("{}: stopped: {e}", form.label());
-            assert_eq!(form, Form::Sph, "{} must run", form.label());
+            eprintln!("{}: stopped: {e}", label);
+            assert_eq!(form, Form::Sph, "{} must run", label);
         }
     }
 }
@@ -130,6 +138,20 @@ fn static_water_disk_stays_at_rest_fsisph_hllc() {
     check_static(Form::FsisphHllc);
 }
 
+/// The hllc preset with the linear gradient correction (the reference code's default) meets
+/// the same gates.
+#[test]
+fn static_water_disk_stays_at_rest_fsisph_hllc_linear_correction() {
+    let mut c = FsisphConfig::hllc();
+    c.smoothing.n_per_h = 4.0;
+    c.linear_correction = true;
+    check_static_with(
+        Form::FsisphHllc,
+        AnyForm::with_config(c, viscosity(4.0)),
+        "fsisph-hllc + linear correction",
+    );
+}
+
 /// Classic SPH is recorded (docs/validation.md), not gated; PSPH rejects the stiffened gas.
 #[test]
 #[ignore = "recording only (~15 s at the dev profile): run with cargo test --release -p fsisph-hydro --test fsisph_interfaces -- --ignored"]
@@ -139,7 +161,7 @@ fn static_water_disk_sph_recorded() {
 
 #[test]
 fn static_water_disk_psph_rejects_the_stiffened_gas() {
-    assert!(static_disk(Form::Psph, 20, 1).is_err());
+    assert!(static_disk(disk_form(Form::Psph), 20, 1).is_err());
 }
 
 /// 1-D periodic contact: ρ_dense in [0.25, 0.75), ρ = 1 elsewhere, both γ = 1.4 gases under

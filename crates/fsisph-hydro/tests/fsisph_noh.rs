@@ -7,10 +7,11 @@
 //! code's form; 0.07523 with the gather form), FSISPH paper 0.06509, hllc 0.06508. SPH
 //! reproduces the reference code (within 0.1 %) and FSISPH beats it; PSPH is 1.6 % above its
 //! reference value (the gate is "below"), so it is asserted within 3 % of it —
-//! recorded as an open problem in docs/validation.md.
+//! recorded as an open problem in docs/validation.md. With the linear gradient correction
+//! (2026-12-18): FSISPH paper 0.06126, hllc 0.06192.
 
 mod fsisph_support;
-use fsisph_hydro::{DensitySum, Psph, PsphConfig, SmoothingConfig};
+use fsisph_hydro::{DensitySum, Fsisph, FsisphConfig, Psph, PsphConfig, SmoothingConfig};
 use fsisph_support::*;
 use sph_kernels::KernelKind;
 
@@ -32,6 +33,24 @@ fn noh_planar_fsisph_beats_the_reference_code() {
     for form in [Form::FsisphPaper, Form::FsisphHllc] {
         let l1 = noh(form);
         assert!(l1 < 0.080318, "{}: {l1}", form.label());
+    }
+}
+
+/// The reference code's value was made with its linear gradient correction on (its default,
+/// spec §1.4); ours with it on must beat that value too.
+#[test]
+fn noh_planar_fsisph_with_the_linear_correction_beats_the_reference_code() {
+    for (name, mut c) in [
+        ("fsisph-paper", FsisphConfig::paper()),
+        ("fsisph-hllc", FsisphConfig::hllc()),
+    ] {
+        c.smoothing.n_per_h = 1.35;
+        c.linear_correction = true;
+        let q = noh_viscosity(1.35, 2.0, 2.0);
+        let f = AnyForm::Fsisph(Fsisph::new(KernelKind::QuinticSpline, q, c).unwrap());
+        let l1 = run_noh_with(f, 100, 1.35);
+        eprintln!("{name} + linear correction: Noh L1(rho) = {l1:.5}");
+        assert!(l1 < 0.080318, "{name}: {l1}");
     }
 }
 

@@ -5,8 +5,10 @@
 //! ```text
 //! cargo run --release -p fsisph-runner --example perf_step -- \
 //!     [formulation=sph|psph|fsisph] [dim=2|3] [n=PER_AXIS] [steps=S] [threads=T]
-//!     [scene=fluid|two|solid] [n_per_h=X] [preset=fsisph-hllc|fsisph-paper] [cache]
+//!     [scene=fluid|two|solid] [n_per_h=X] [preset=fsisph-hllc|fsisph-paper] [cache] [linear]
 //! ```
+//!
+//! `linear` turns on FSISPH's linear gradient correction (`fsisph.options.linear_correction`).
 //!
 //! Scenes (periodic unit box, Wendland C4, limited viscosity with Balsara, RK2, compatible
 //! energy; a velocity field 0.1 c sin(2π ·) so the viscosity and the time step see flow):
@@ -39,6 +41,7 @@ struct Args {
     n_per_h: f64,
     preset: String,
     cache: bool,
+    linear: bool,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -52,15 +55,20 @@ fn parse_args() -> Result<Args, String> {
         n_per_h: 0.0,
         preset: "fsisph-hllc".into(),
         cache: false,
+        linear: false,
     };
     for arg in std::env::args().skip(1) {
         if arg == "cache" {
             a.cache = true;
             continue;
         }
+        if arg == "linear" {
+            a.linear = true;
+            continue;
+        }
         let (k, v) = arg
             .split_once('=')
-            .ok_or_else(|| format!("argument `{arg}` is not key=value (or `cache`)"))?;
+            .ok_or_else(|| format!("argument `{arg}` is not key=value (or `cache`, `linear`)"))?;
         let num = |what: &str| -> Result<f64, String> {
             v.parse::<f64>()
                 .ok()
@@ -78,7 +86,7 @@ fn parse_args() -> Result<Args, String> {
             "preset" => a.preset = v.into(),
             _ => {
                 return Err(format!(
-                    "unknown key `{k}` (allowed: formulation, dim, n, steps, threads, scene, n_per_h, preset, cache)"
+                    "unknown key `{k}` (allowed: formulation, dim, n, steps, threads, scene, n_per_h, preset, cache, linear)"
                 ));
             }
         }
@@ -122,8 +130,8 @@ fn scene_text(a: &Args) -> String {
     if a.formulation == "fsisph" {
         let _ = write!(
             s,
-            "[fsisph]\npreset = \"{}\"\noptions = {{ pair_cache = {} }}\n\n",
-            a.preset, a.cache
+            "[fsisph]\npreset = \"{}\"\noptions = {{ pair_cache = {}, linear_correction = {} }}\n\n",
+            a.preset, a.cache, a.linear
         );
     }
     let list = |v: &[String]| format!("[{}]", v.join(", "));

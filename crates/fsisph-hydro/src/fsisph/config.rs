@@ -129,6 +129,18 @@ pub struct FsisphConfig {
     /// worth it for long runs that fit.
     #[serde(default)]
     pub pair_cache: bool,
+    /// Linear correction of the kernel gradients (the reference code's
+    /// `linearCorrectGradients`, spec §1.4; not in the paper): the momentum, continuity and
+    /// consistent-work terms use Ĝ_i = M̃_i⁻ᵀ∇W_i with M̃_i = −Σ_j V_j r_ij ⊗ ∇W_i, which makes
+    /// the continuity equation's velocity divergence exact for a linear velocity field on any
+    /// particle arrangement (edges of a material, jittered lattices, varying h). The
+    /// normals, the diffusion terms, the pressure gradient of the reconstruction and the
+    /// strength model's velocity gradient keep the raw gradients (as the reference code's
+    /// gradient passes do). Costs one extra pair loop per evaluation and D² numbers per
+    /// particle. Off in both presets: every FSISPH figure recorded before 2026-12-18 was
+    /// made without it (docs/fsisph.md lists what it changes).
+    #[serde(default)]
+    pub linear_correction: bool,
 }
 
 impl FsisphConfig {
@@ -154,6 +166,7 @@ impl FsisphConfig {
             viscosity_reduction: ViscosityReduction::Normals,
             smoothing: SmoothingConfig::default(),
             pair_cache: false,
+            linear_correction: false,
         }
     }
 
@@ -177,6 +190,7 @@ impl FsisphConfig {
             viscosity_reduction: ViscosityReduction::Ramped,
             smoothing: SmoothingConfig::default(),
             pair_cache: false,
+            linear_correction: false,
         }
     }
 

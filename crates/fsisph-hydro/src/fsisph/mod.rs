@@ -84,6 +84,10 @@ pub struct Fsisph<const D: usize, K, Q> {
     cache: PairCache,
     /// 1/h per particle for the evaluation's pair loops (scratch, not state).
     inv_h: Vec<f64>,
+    /// C_i = M̃_i⁻ᵀ of the linear gradient correction ([`FsisphConfig::linear_correction`],
+    /// spec §1.4), real and ghost, from this evaluation's positions and volumes (scratch,
+    /// not state); empty when the correction is off.
+    corr: Vec<Tensor<D>>,
 }
 
 /// FSISPH's strength code is compiled in (cargo feature `strength`, default).
@@ -103,6 +107,9 @@ struct PairCore<const D: usize> {
 
 /// The acceleration pieces of one pair.
 struct PairAccel<const D: usize> {
+    /// The kernel gradient ∇W_i the pair's momentum, continuity and consistent work use:
+    /// M̃_i⁻ᵀ∇W_i under the linear correction, else ∇W_i.
+    g_i: Vector<D>,
     a_i: Vector<D>,
     a_j: Vector<D>,
     q_i: f64,
@@ -185,6 +192,7 @@ where
             interface_pairs: AtomicUsize::new(0),
             cache: PairCache::default(),
             inv_h: Vec::new(),
+            corr: Vec::new(),
         })
     }
 
@@ -446,6 +454,7 @@ where
             si = star;
             sj = star;
         }
+        let (g_i, g_j) = self.gradients(i, p);
         let inv = 1.0 / (rho[i] * rho[j]);
         let apply = |s: &SideStress<D>, g: &Vector<D>| -> Vector<D> {
             let mut f = -(g * s.p);
@@ -455,12 +464,64 @@ where
             f * inv - g * (0.5 * pi)
         };
         PairAccel {
-            a_i: apply(&si, &p.grad_i),
-            a_j: apply(&sj, &p.grad_j),
+            g_i,
+            a_i: apply(&si, &g_i),
+            a_j: apply(&sj, &g_j),
             q_i: pi * rho[i] * rho[j],
             same,
             cond,
         }
+    }
+
+    /// The kernel gradients (Ĝ_i, Ĝ_j) of the pair's momentum, continuity and consistent work:
+    /// (M̃_i⁻ᵀ∇W_i, M̃_j⁻ᵀ∇W_j) under the linear correction (spec §1.4, 1.5f), else
+    /// (∇W_i, ∇W_j). Seen from j the pair is (Ĝ_j', Ĝ_i') = (−Ĝ_j, −Ĝ_i) bitwise (C·(−g) =
+    /// −(C·g) exactly), so the pair terms stay antisymmetric and momentum and the compatible
+    /// energy stay conserved to round-off.
+    #[inline(always)]
+    fn gradients(&self, i: usize, p: &Pair<D>) -> (Vector<D>, Vector<D>) {
+        if self.corr.is_empty() {
+            (p.grad_i, p.grad_j)
+        } else {
+            (self.corr[i] * p.grad_i, self.corr[p.j] * p.grad_j)
+        }
+    }
+
+    /// The linear gradient correction's C_i = M̃_i⁻ᵀ (spec §1.4):
+    /// M̃_i = −Σ_j V_j r_ij ⊗ ∇W_i over all neighbours, so that Σ_j V_j (f_j − f_i) C_i∇W_i
+    /// is exactly ∇f for a linear field f; C_i = I where M̃_i is near singular (det ≤ 1e-2)
+    /// or i has at most 2^D neighbours, as the reference code does. Ghosts take their
+    /// owner's C, reflected like any tensor.
+    fn correction_matrices(
+        &self,
+        sys: &HydroSystem<'_, D>,
+        geo: &PairGeometry<'_, D, K>,
+    ) -> Vec<Tensor<D>> {
+        if !self.config.linear_correction {
+            return Vec::new();
+        }
+        let (mass, rho) = (sys.particles.mass(), sys.particles.rho());
+        let n_real = sys.n_real;
+        let mut corr: Vec<Tensor<D>> = (0..n_real)
+            .into_par_iter()
+            .map(|i| {
+                let mut m = Tensor::<D>::zeros();
+                let mut n_nb = 0usize;
+                geo.for_each_pair(i, |p| {
+                    m -= (p.r_ij * p.grad_i.transpose()) * (mass[p.j] / rho[p.j]);
+                    n_nb += 1;
+                });
+                let id = Tensor::<D>::identity();
+                if n_nb > (1 << D) && Dim::<D>::determinant(&m) > 1e-2 {
+                    Dim::<D>::inverse(&m).map_or(id, |mi| mi.transpose())
+                } else {
+                    id
+                }
+            })
+            .collect();
+        corr.resize(sys.particles.len(), Tensor::<D>::identity());
+        sys.ghosts.copy_tensor(n_real, &mut corr);
+        corr
     }
 
     #[inline(always)]
@@ -749,7 +810,7 @@ where
             + self.smooth_lag.capacity()
             + self.smooth_next.capacity()
             + self.inv_h.capacity())
-            + t * (self.grad_v_lag.capacity() + self.grad_v_next.capacity())
+            + t * (self.grad_v_lag.capacity() + self.grad_v_next.capacity() + self.corr.capacity())
             + v * (self.normal_lag.capacity()
                 + self.normal_next.capacity()
                 + self.grad_p_lag.capacity()
@@ -865,6 +926,7 @@ where
             part.material(),
         );
         let full = self.full_physics();
+        self.corr = self.correction_matrices(sys, &geo);
         // Paper eq. 10: v^½ = v + v̇ Δt/2 from a first acceleration pass.
         if self.config.half_step_velocity {
             let this = &*self;
@@ -923,7 +985,7 @@ where
                             c.extend_from_slice(&this.compatible_pieces(i, j, &core, vl));
                         }
                         let vol_j = mass[j] / rho[j];
-                        acc.div += vol_j * dvi.dot(&p.grad_i);
+                        acc.div += vol_j * dvi.dot(&pa.g_i);
                         if pa.same && cd > 0.0 {
                             // Paper eq. 22.
                             let hb = 0.5 * (h[i] + h[j]);
@@ -1130,6 +1192,13 @@ where
         for x in &self.v_loop {
             out.extend_from_slice(x.as_slice());
         }
+        // The linear correction of the last evaluation: a compatible pass after a restart
+        // that has to recompute its pairs (a leapfrog kick) needs it. Last, so checkpoints
+        // written before it existed (which end after v_loop) still load.
+        out.push(self.corr.len() as f64);
+        for t in &self.corr {
+            out.extend_from_slice(t.as_slice());
+        }
         out
     }
 
@@ -1150,6 +1219,7 @@ where
             self.smooth_lag.clear();
             self.smooth_next.clear();
             self.v_loop.clear();
+            self.corr.clear();
             return Ok(());
         }
         let bad = || HydroError::OutOfRange {
@@ -1194,9 +1264,20 @@ where
         let smooth_lag = take_s(&mut rest)?;
         let smooth_next = take_s(&mut rest)?;
         let v_loop = take_vecs(&mut rest)?;
-        if !rest.is_empty() {
-            return Err(bad());
-        }
+        let corr = match rest.first() {
+            None => Vec::new(),
+            Some(&k) => {
+                let k = k as usize;
+                if rest.len() != 1 + k * D * D {
+                    return Err(bad());
+                }
+                rest[1..]
+                    .chunks_exact(D * D)
+                    .map(Tensor::<D>::from_column_slice)
+                    .collect()
+            }
+        };
+        self.corr = corr;
         self.v_loop = v_loop;
         self.grad_v_next = t.pop().unwrap_or_default();
         self.grad_v_lag = t.pop().unwrap_or_default();
