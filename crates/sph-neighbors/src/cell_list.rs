@@ -690,11 +690,14 @@ where
         let b = &b;
         let tpl = Template::new(&b.grid);
         let tpl = tpl.as_ref();
-        // Cell-ordered input (see `cell_order`): half the distance tests and no row sort.
-        // The two-pass fill keeps the full scan (it exists to avoid buffers).
-        if self.fill == FillStrategy::Buffered
-            && b.idx.iter().enumerate().all(|(s, &i)| i as usize == s)
-        {
+        // Cell-ordered input (see `cell_order`): rows come out ascending without a sort. In
+        // 3-D the half stencil (every pair tested once, the lower rows by transposition) is
+        // faster; in 1-D and 2-D, where the stencil holds fewer candidates per neighbour
+        // (9/π ≈ 2.9 in 2-D against 81/(4π) ≈ 6.4 in 3-D), the transposition costs more than
+        // the distance tests it saves, and the full scan is faster (docs/performance.md,
+        // 2026-12-18). The two-pass fill keeps the full scan (it exists to avoid buffers).
+        let cell_ordered = b.idx.iter().enumerate().all(|(s, &i)| i as usize == s);
+        if self.fill == FillStrategy::Buffered && cell_ordered && D == 3 {
             half::build(b, pos, tpl, domain, out);
             return Ok(());
         }
@@ -702,12 +705,20 @@ where
             let mut sc = RowScanner::new(b, tpl, domain);
             move |i: usize, buf: &mut Vec<u32>| {
                 let before = buf.len();
-                sc.scan_row(&pos[i], radii[i] * radii[i], 0, buf);
+                let in_slot_order = sc.scan_row(&pos[i], radii[i] * radii[i], 0, buf);
                 // The scan keeps i itself (d = 0 < R_i), which sits in exactly one stencil
                 // cell (the stencil cells are distinct): drop it here rather than test j ≠ i
                 // for every candidate.
                 let me = i as u32;
-                if let Some(p) = buf[before..].iter().position(|&j| j == me) {
+                let at = buf[before..].iter().position(|&j| j == me);
+                if cell_ordered && in_slot_order {
+                    // Slot order is index order: the row is ascending as scanned; keep it so.
+                    if let Some(p) = at {
+                        buf.remove(before + p);
+                    }
+                    return;
+                }
+                if let Some(p) = at {
                     buf.swap_remove(before + p);
                 }
                 // Ascending rows, sorted while the row is in L1: the simulation needs sorted

@@ -162,8 +162,11 @@ pub(crate) fn wave_size(nchunks: usize) -> usize {
         .max(1)
 }
 
-/// Appends finished chunks (row lengths and their entries, in chunk order) to a table whose
-/// offsets are sized for `n` rows.
+/// Writes finished chunks (row lengths and their entries, in chunk order) into a table whose
+/// offsets are sized for `n` rows. The entries go straight into the table's storage, in
+/// parallel, one slice per chunk; a reused table is overwritten in place (no zero-fill of
+/// what it already holds), a fresh one grows by a parallel fill. [`Self::finish`] cuts the
+/// storage to the rows written.
 pub(crate) struct TableAppender {
     n: usize,
     acc: usize,
@@ -172,11 +175,10 @@ pub(crate) struct TableAppender {
 }
 
 impl TableAppender {
-    /// Start writing `out` (cleared; its allocation is kept) for `n` rows.
+    /// Start writing `out` (its storage is kept, to be overwritten) for `n` rows.
     pub(crate) fn new(out: &mut NeighborList, n: usize) -> Self {
         out.offsets.clear();
         out.offsets.resize(n + 1, 0);
-        out.neighbors.clear();
         Self {
             n,
             acc: 0,
@@ -185,29 +187,62 @@ impl TableAppender {
         }
     }
 
-    /// Append one wave of chunks `(lens, data)`. The first wave sizes the table from its mean
-    /// row (+5 %) so that it grows at most rarely; a reused table usually has the room.
-    pub(crate) fn append<'a>(
+    /// Record one wave's row lengths (one slice per chunk, in chunk order) in the offsets and
+    /// return the wave's storage, one slice per chunk, each exactly as long as its rows. The
+    /// first wave sizes the table from its mean row (+5 %) so that it grows at most rarely.
+    pub(crate) fn wave<'o>(
         &mut self,
-        out: &mut NeighborList,
-        wave: impl Iterator<Item = (&'a [u32], &'a [u32])> + Clone,
-    ) {
-        if !self.sized {
-            self.sized = true;
-            let rows: usize = wave.clone().map(|(l, _)| l.len()).sum();
-            let entries: usize = wave.clone().map(|(_, d)| d.len()).sum();
-            let want = (entries as f64 / rows.max(1) as f64 * self.n as f64 * 1.05) as usize;
-            out.neighbors
-                .reserve(want.saturating_sub(out.neighbors.len()));
-        }
-        for (lens, data) in wave {
-            for &l in lens {
-                self.acc += l as usize;
+        out: &'o mut NeighborList,
+        lens: &[&[u32]],
+    ) -> Vec<&'o mut [u32]> {
+        let start = self.acc;
+        let mut sizes = Vec::with_capacity(lens.len());
+        for l in lens {
+            let before = self.acc;
+            for &x in *l {
+                self.acc += x as usize;
                 out.offsets[self.k] = self.acc;
                 self.k += 1;
             }
-            out.neighbors.extend_from_slice(data);
+            sizes.push(self.acc - before);
         }
+        if !self.sized {
+            self.sized = true;
+            let rows: usize = lens.iter().map(|l| l.len()).sum();
+            let want =
+                ((self.acc - start) as f64 / rows.max(1) as f64 * self.n as f64 * 1.05) as usize;
+            out.neighbors
+                .reserve(want.saturating_sub(out.neighbors.len()));
+        }
+        if out.neighbors.len() < self.acc {
+            // Every entry is overwritten by the caller; the fill only makes the storage
+            // addressable, and is parallel so that first-touch page faults are shared too.
+            let extra = self.acc - out.neighbors.len();
+            out.neighbors.par_extend(rayon::iter::repeat_n(0u32, extra));
+        }
+        let mut rest: &mut [u32] = &mut out.neighbors[start..self.acc];
+        sizes
+            .into_iter()
+            .map(|len| {
+                let (head, tail) = std::mem::take(&mut rest).split_at_mut(len);
+                rest = tail;
+                head
+            })
+            .collect()
+    }
+
+    /// Append one wave of finished chunks `(lens, data)`, copied in parallel.
+    pub(crate) fn append(&mut self, out: &mut NeighborList, wave: &[(&[u32], &[u32])]) {
+        let lens: Vec<&[u32]> = wave.iter().map(|(l, _)| *l).collect();
+        let dst = self.wave(out, &lens);
+        dst.into_par_iter()
+            .zip(wave.par_iter())
+            .for_each(|(d, (_, data))| d.copy_from_slice(data));
+    }
+
+    /// Cut the storage to the entries written.
+    pub(crate) fn finish(self, out: &mut NeighborList) {
+        out.neighbors.truncate(self.acc);
     }
 }
 
@@ -257,13 +292,13 @@ where
                             }
                         }
                     });
-                table.append(
-                    out,
-                    pool[..w1 - w0]
-                        .iter()
-                        .map(|(l, d)| (l.as_slice(), d.as_slice())),
-                );
+                let wave: Vec<(&[u32], &[u32])> = pool[..w1 - w0]
+                    .iter()
+                    .map(|(l, d)| (l.as_slice(), d.as_slice()))
+                    .collect();
+                table.append(out, &wave);
             }
+            table.finish(out);
         }
         FillStrategy::TwoPass => {
             out.offsets.clear();

@@ -29,11 +29,11 @@ struct Upper {
     buckets: Vec<(usize, Lower)>,
 }
 
-/// One destination chunk's finished rows and its scratch.
+/// One destination chunk's row lengths and its lower rows (the upper ones stay in the
+/// chunk's [`Upper`]), written into the table by [`write_rows`].
 #[derive(Default)]
 struct Rows {
     lens: Vec<u32>,
-    data: Vec<u32>,
     /// Start of each lower row in `lower` (chunk-local CSR), then a fill cursor.
     lstart: Vec<u32>,
     cursor: Vec<u32>,
@@ -128,7 +128,6 @@ pub(super) fn build<const D: usize>(
                 let m = range(w0 + q).len();
                 let Rows {
                     lens,
-                    data,
                     lstart,
                     cursor,
                     lower,
@@ -155,24 +154,32 @@ pub(super) fn build<const D: usize>(
                     }
                 }
                 lens.clear();
-                data.clear();
-                data.reserve(lower.len() + u.data.len());
-                let mut at = 0;
-                for r in 0..m {
-                    let l = &lower[lstart[r] as usize..lstart[r + 1] as usize];
-                    let ul = u.lens[r] as usize;
-                    data.extend_from_slice(l);
-                    data.extend_from_slice(&u.data[at..at + ul]);
-                    at += ul;
-                    lens.push((l.len() + ul) as u32);
-                }
+                lens.extend((0..m).map(|r| lstart[r + 1] - lstart[r] + u.lens[r]));
             });
-        table.append(
-            out,
-            dst[..w1 - w0]
-                .iter()
-                .map(|r| (r.lens.as_slice(), r.data.as_slice())),
-        );
+        // Row t = L(t) ++ U(t), written straight into the table's storage.
+        let lens: Vec<&[u32]> = dst[..w1 - w0].iter().map(|r| r.lens.as_slice()).collect();
+        let slices = table.wave(out, &lens);
+        slices
+            .into_par_iter()
+            .zip(dst[..w1 - w0].par_iter())
+            .zip(src[..w1 - w0].par_iter())
+            .for_each(|((d, rows), u)| write_rows(d, rows, u));
     }
+    table.finish(out);
     out.sorted = true;
+}
+
+/// Write one chunk's rows L(t) ++ U(t) into `d` (exactly their length).
+fn write_rows(d: &mut [u32], rows: &Rows, u: &Upper) {
+    let (mut at_u, mut at) = (0, 0);
+    for (r, w) in rows.lstart.windows(2).enumerate() {
+        let l = &rows.lower[w[0] as usize..w[1] as usize];
+        let ul = u.lens[r] as usize;
+        d[at..at + l.len()].copy_from_slice(l);
+        at += l.len();
+        d[at..at + ul].copy_from_slice(&u.data[at_u..at_u + ul]);
+        at += ul;
+        at_u += ul;
+    }
+    debug_assert_eq!(at, d.len());
 }
