@@ -137,8 +137,9 @@ pub struct FsisphConfig {
     /// normals, the diffusion terms, the pressure gradient of the reconstruction and the
     /// strength model's velocity gradient keep the raw gradients (as the reference code's
     /// gradient passes do). Costs one extra pair loop per evaluation and D² numbers per
-    /// particle. Off in both presets: every FSISPH figure recorded before 2026-12-18 was
-    /// made without it (docs/fsisph.md lists what it changes).
+    /// particle. On in the `fsisph-hllc` preset (the reference code's default), off in
+    /// `fsisph-paper` (the paper has no such correction). Figures recorded before 2026-12-18
+    /// were made with it off in both (docs/fsisph.md).
     #[serde(default)]
     pub linear_correction: bool,
 }
@@ -173,7 +174,8 @@ impl FsisphConfig {
     /// The reference code's current choices (`fsisph-hllc`): HLLC state, common interface
     /// velocity, own stresses floored at 0, defect split, velocity-interface stabilisation
     /// C_ρ = 0.1, energy diffusion C_u = 0.1 with the approach limit, ramped viscosity
-    /// reduction at slide surfaces (all material pairs).
+    /// reduction at slide surfaces (all material pairs), linearly corrected kernel gradients
+    /// (since 2026-12-18).
     pub fn hllc() -> Self {
         Self {
             interface_state: InterfaceMethod::Hllc,
@@ -190,7 +192,7 @@ impl FsisphConfig {
             viscosity_reduction: ViscosityReduction::Ramped,
             smoothing: SmoothingConfig::default(),
             pair_cache: false,
-            linear_correction: false,
+            linear_correction: true,
         }
     }
 
