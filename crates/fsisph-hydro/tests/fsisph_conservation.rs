@@ -82,11 +82,12 @@ fn variants() -> Vec<(&'static str, FsisphConfig)> {
         volume_gradient_weights: false,
     };
     out.push(("hllc modulus/averaged/normals", c));
+    // The paper preset with the linear gradient correction, the hllc preset without it.
     for (name, mut c) in [
         ("paper+linear-correction", FsisphConfig::paper()),
-        ("hllc+linear-correction", FsisphConfig::hllc()),
+        ("hllc-no-linear-correction", FsisphConfig::hllc()),
     ] {
-        c.linear_correction = true;
+        c.linear_correction = !c.linear_correction;
         out.push((name, c));
     }
     out
@@ -147,10 +148,11 @@ fn one_evaluation_conserves_momentum_and_energy_for_every_option() {
 /// 1000 RK2 steps of the periodic two-material scene (no boundaries): total energy to
 /// |ΔE/E| < 1e-12 (validation.md §10.1 asks 1e-10; a compatible scheme loses only the
 /// round-off of the per-particle sums, ~1e-16 per step) and momentum to round-off, for both
-/// energy partitions, both presets, and the hllc preset with the linear gradient correction.
+/// energy partitions, both presets (hllc with its linear gradient correction, paper without),
+/// and the paper preset with the correction.
 #[test]
 fn thousand_steps_conserve_energy_with_both_partitions() {
-    let mut linear = FsisphConfig::hllc();
+    let mut linear = FsisphConfig::paper();
     linear.linear_correction = true;
     for partition in [EnergyPartition::PaperFij, EnergyPartition::DefectSplit] {
         for base in [FsisphConfig::paper(), FsisphConfig::hllc(), linear.clone()] {

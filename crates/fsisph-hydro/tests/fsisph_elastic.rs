@@ -17,25 +17,32 @@ const G: f64 = 26.5e9;
 const Y: f64 = 0.3e9;
 const V0: f64 = 100.0;
 
-/// Positions (right of the impact plane) of the elastic front (first particle whose speed
-/// changed by more than half the precursor amplitude) and of the plastic front (half-way
-/// between the precursor plateau and rest in the impact frame) at time t.
+/// Positions (right of the impact plane) of the elastic front (where the speed change first
+/// reaches half the precursor amplitude, coming from the undisturbed end) and of the plastic
+/// front (half-way between the precursor plateau and rest in the impact frame) at time t.
+/// Each is interpolated linearly between the two particles that straddle its level, so the
+/// fronts are located to a fraction of a particle spacing (one spacing over the 30 µs between
+/// the two measurements is 41.7 m/s, 0.65 % of c_L).
 fn fronts(sim: &Sim<1>, u_hel: f64) -> (f64, f64) {
     let p = sim.real_particles();
-    let mut elastic = 0.5f64;
-    let mut plastic = 0.5f64;
-    for i in 0..p.len() {
-        let x = p.pos()[i].x;
-        // Right bar moves at −V0 initially; the waves bring it to 0.
-        let dv = p.vel()[i].x + V0;
-        if x > 0.5 && dv > 0.5 * u_hel {
-            elastic = elastic.max(x);
+    // Right bar moves at −V0 initially; the waves bring it to 0.
+    let mut right: Vec<(f64, f64)> = (0..p.len())
+        .map(|i| (p.pos()[i].x, p.vel()[i].x + V0))
+        .filter(|&(x, _)| x > 0.5)
+        .collect();
+    right.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let front = |level: f64| -> f64 {
+        // The rightmost particle at or above the level, and its undisturbed neighbour.
+        match right.iter().rposition(|&(_, dv)| dv >= level) {
+            Some(k) if k + 1 < right.len() => {
+                let ((x0, d0), (x1, d1)) = (right[k], right[k + 1]);
+                x0 + (level - d0) * (x1 - x0) / (d1 - d0)
+            }
+            Some(k) => right[k].0,
+            None => 0.5,
         }
-        if x > 0.5 && dv > u_hel + 0.5 * (V0 - u_hel) {
-            plastic = plastic.max(x);
-        }
-    }
-    (elastic, plastic)
+    };
+    (front(0.5 * u_hel), front(u_hel + 0.5 * (V0 - u_hel)))
 }
 
 #[test]

@@ -138,17 +138,17 @@ fn static_water_disk_stays_at_rest_fsisph_hllc() {
     check_static(Form::FsisphHllc);
 }
 
-/// The hllc preset with the linear gradient correction (the reference code's default) meets
-/// the same gates.
+/// The hllc preset without its linear gradient correction (the preset before 2026-12-18)
+/// meets the same gates.
 #[test]
-fn static_water_disk_stays_at_rest_fsisph_hllc_linear_correction() {
+fn static_water_disk_stays_at_rest_fsisph_hllc_without_linear_correction() {
     let mut c = FsisphConfig::hllc();
     c.smoothing.n_per_h = 4.0;
-    c.linear_correction = true;
+    c.linear_correction = false;
     check_static_with(
         Form::FsisphHllc,
         AnyForm::with_config(c, viscosity(4.0)),
-        "fsisph-hllc + linear correction",
+        "fsisph-hllc without the linear correction",
     );
 }
 

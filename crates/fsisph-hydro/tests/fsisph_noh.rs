@@ -4,11 +4,12 @@
 //! Spheral's `Noh-planar-1d.py` LnormRef: SPH 0.053764, PSPH 0.060679, FSISPH 0.080318.
 //!
 //! Measured (2026-12-14): SPH 0.05381, PSPH 0.06163 (scatter density sum, the reference
-//! code's form; 0.07523 with the gather form), FSISPH paper 0.06509, hllc 0.06508. SPH
+//! code's form; 0.07523 with the gather form), FSISPH paper 0.06509, hllc 0.06508 (hllc
+//! without the linear gradient correction, the preset then). SPH
 //! reproduces the reference code (within 0.1 %) and FSISPH beats it; PSPH is 1.6 % above its
 //! reference value (the gate is "below"), so it is asserted within 3 % of it —
 //! recorded as an open problem in docs/validation.md. With the linear gradient correction
-//! (2026-12-18): FSISPH paper 0.06126, hllc 0.06192.
+//! (2026-12-18; the hllc preset's since): FSISPH paper 0.06126, hllc 0.06192.
 
 mod fsisph_support;
 use fsisph_hydro::{DensitySum, Fsisph, FsisphConfig, Psph, PsphConfig, SmoothingConfig};
@@ -37,19 +38,25 @@ fn noh_planar_fsisph_beats_the_reference_code() {
 }
 
 /// The reference code's value was made with its linear gradient correction on (its default,
-/// spec §1.4); ours with it on must beat that value too.
+/// spec §1.4; the hllc preset's since 2026-12-18); the paper preset with it, and the hllc
+/// preset without it (the preset before 2026-12-18), must beat that value too.
 #[test]
-fn noh_planar_fsisph_with_the_linear_correction_beats_the_reference_code() {
+fn noh_planar_fsisph_with_the_other_gradient_choice_beats_the_reference_code() {
     for (name, mut c) in [
         ("fsisph-paper", FsisphConfig::paper()),
         ("fsisph-hllc", FsisphConfig::hllc()),
     ] {
         c.smoothing.n_per_h = 1.35;
-        c.linear_correction = true;
+        c.linear_correction = !c.linear_correction;
+        let with = if c.linear_correction {
+            "with"
+        } else {
+            "without"
+        };
         let q = noh_viscosity(1.35, 2.0, 2.0);
         let f = AnyForm::Fsisph(Fsisph::new(KernelKind::QuinticSpline, q, c).unwrap());
         let l1 = run_noh_with(f, 100, 1.35);
-        eprintln!("{name} + linear correction: Noh L1(rho) = {l1:.5}");
+        eprintln!("{name} {with} the linear correction: Noh L1(rho) = {l1:.5}");
         assert!(l1 < 0.080318, "{name}: {l1}");
     }
 }

@@ -81,13 +81,13 @@ fn run(sim: &mut Sim<2>, steps: usize) {
 fn configs() -> Vec<(&'static str, FsisphConfig)> {
     let mut paper_defect = FsisphConfig::paper();
     paper_defect.energy_partition = EnergyPartition::DefectSplit;
-    let mut hllc_linear = FsisphConfig::hllc();
-    hllc_linear.linear_correction = true;
+    let mut paper_linear = FsisphConfig::paper();
+    paper_linear.linear_correction = true;
     vec![
         ("paper", FsisphConfig::paper()),
         ("hllc", FsisphConfig::hllc()),
         ("paper+defect", paper_defect),
-        ("hllc+linear-correction", hllc_linear),
+        ("paper+linear-correction", paper_linear),
     ]
 }
 

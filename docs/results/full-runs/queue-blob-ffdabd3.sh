@@ -1,5 +1,7 @@
 #!/bin/bash
-# Session 2026-12-18 (6th): the blob PSPH and FSISPH runs from t = 0 with a frozen release
+# Session 2026-12-18 (6th): the blob PSPH and FSISPH runs from t = 0 (the FSISPH lane was
+# stopped at 14:42 UTC and superseded by queue-blob-096a510.sh: its preset predates the linear
+# gradient correction) with a frozen release
 # `compare` built from commit ffdabd3 (out/full/bin/compare-ffdabd3), one thread each,
 # checkpointing every 10 min. Rerun this script in a later session on the same run directory
 # to continue them (compare --resume); each lane then queues the SPH run's rerun (the SPH
