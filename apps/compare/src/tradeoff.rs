@@ -16,8 +16,9 @@
 //! equal neighbour count and the difference is the kernel's shape.
 //!
 //! Runs are cached: a run directory whose `tradeoff-source.txt` matches the overrides and
-//! that has a `summary.json` is read instead of run again, so an interrupted `compare
-//! --tradeoff` continues where it stopped.
+//! the FSISPH presets of this build (see [`presets_stamp`]) and that has a `summary.json` is
+//! read instead of run again, so an interrupted `compare --tradeoff` continues where it
+//! stopped, and a build whose presets changed runs again.
 
 use fsisph_runner::{RunOptions, RunOutcome, read_state_csv};
 use serde::Serialize;
@@ -26,6 +27,18 @@ use sph_io::scene::SceneSource;
 use sph_io::{PlotOptions, Series, plot_scatter, read_summary};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+
+/// The two FSISPH presets as this build resolves them, part of every cached run's stamp: a
+/// run made before a preset changed (as `fsisph-hllc` did on 2026-12-18, when it took the
+/// linear gradient correction) is not mistaken for one of this build.
+fn presets_stamp() -> String {
+    let json = |c: &fsisph_hydro::FsisphConfig| serde_json::to_string(c).unwrap_or_default();
+    format!(
+        "fsisph-paper = {}\nfsisph-hllc = {}",
+        json(&fsisph_hydro::FsisphConfig::paper()),
+        json(&fsisph_hydro::FsisphConfig::hllc())
+    )
+}
 
 /// How a problem's error is measured.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -304,7 +317,7 @@ fn run_rung(
         not_applicable: false,
     };
     let stamp = dir.join("tradeoff-source.txt");
-    let key = sets.join("\n");
+    let key = format!("{}\n{}", sets.join("\n"), presets_stamp());
     let cached = std::fs::read_to_string(&stamp).ok().as_deref() == Some(key.as_str())
         && dir.join("summary.json").is_file();
     if !cached {
