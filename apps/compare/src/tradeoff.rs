@@ -157,7 +157,7 @@ pub fn problems() -> Vec<Problem> {
                 .collect(),
             kernels: kernel_set(),
             kernel_rungs: 1,
-            targets: &[0.5, 0.3, 0.25],
+            targets: &[0.5, 0.3, 0.25, 0.15, 0.1],
         },
         Problem {
             name: "water-air-tube",

@@ -24,13 +24,7 @@ fn scene(n: usize, seed: u64) -> (Particles<2>, Materials, Domain<2>) {
     water.density = DensityUpdate::Continuity;
     materials.add("liquid", water).unwrap();
     let dx = 1.0 / n as f64;
-    let mut rng = seed;
-    let mut rnd = || {
-        rng = rng
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((rng >> 11) as f64) / ((1u64 << 53) as f64) - 0.5
-    };
+    let mut rnd = uniform_centred(seed);
     let mut p = Particles::<2>::new();
     for b in 0..n {
         for a in 0..n {

@@ -27,13 +27,7 @@ where
     Dim<D>: Dimension<D>,
 {
     let dx = 1.0 / n as f64;
-    let mut rng = seed;
-    let mut rnd = || {
-        rng = rng
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((rng >> 11) as f64) / ((1u64 << 53) as f64) - 0.5
-    };
+    let mut rnd = uniform_centred(seed);
     let mut p = Particles::<D>::new();
     for k in 0..n.pow(D as u32) {
         let mut x = Vector::<D>::zeros();

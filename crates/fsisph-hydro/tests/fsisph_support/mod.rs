@@ -359,3 +359,15 @@ where
         _ => sim.output_thermo().unwrap().pressure,
     }
 }
+
+/// A seeded generator of uniform numbers in [−0.5, 0.5) (64-bit LCG, top 53 bits): test
+/// inputs that are random-looking but the same on every machine.
+pub fn uniform_centred(seed: u64) -> impl FnMut() -> f64 {
+    let mut state = seed;
+    move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((state >> 11) as f64) / ((1u64 << 53) as f64) - 0.5
+    }
+}
