@@ -496,15 +496,20 @@ where
         &self,
         sys: &HydroSystem<'_, D>,
         geo: &PairGeometry<'_, D, K>,
-    ) -> Vec<Tensor<D>> {
+        corr: &mut Vec<Tensor<D>>,
+    ) {
         if !self.config.linear_correction {
-            return Vec::new();
+            corr.clear();
+            return;
         }
         let (mass, rho) = (sys.particles.mass(), sys.particles.rho());
         let n_real = sys.n_real;
-        let mut corr: Vec<Tensor<D>> = (0..n_real)
-            .into_par_iter()
-            .map(|i| {
+        // The last evaluation's storage is reused: every entry is overwritten below.
+        corr.resize(sys.particles.len(), Tensor::<D>::identity());
+        corr[..n_real]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, c)| {
                 let mut m = Tensor::<D>::zeros();
                 let mut n_nb = 0usize;
                 geo.for_each_pair(i, |p| {
@@ -512,16 +517,13 @@ where
                     n_nb += 1;
                 });
                 let id = Tensor::<D>::identity();
-                if n_nb > (1 << D) && Dim::<D>::determinant(&m) > 1e-2 {
+                *c = if n_nb > (1 << D) && Dim::<D>::determinant(&m) > 1e-2 {
                     Dim::<D>::inverse(&m).map_or(id, |mi| mi.transpose())
                 } else {
                     id
-                }
-            })
-            .collect();
-        corr.resize(sys.particles.len(), Tensor::<D>::identity());
-        sys.ghosts.copy_tensor(n_real, &mut corr);
-        corr
+                };
+            });
+        sys.ghosts.copy_tensor(n_real, corr);
     }
 
     #[inline(always)]
@@ -926,7 +928,9 @@ where
             part.material(),
         );
         let full = self.full_physics();
-        self.corr = self.correction_matrices(sys, &geo);
+        let mut corr = std::mem::take(&mut self.corr);
+        self.correction_matrices(sys, &geo, &mut corr);
+        self.corr = corr;
         // Paper eq. 10: v^½ = v + v̇ Δt/2 from a first acceleration pass.
         if self.config.half_step_velocity {
             let this = &*self;
