@@ -5,10 +5,12 @@
 //! ```text
 //! cargo run --release -p fsisph-runner --example perf_step -- \
 //!     [formulation=sph|psph|fsisph] [dim=2|3] [n=PER_AXIS] [steps=S] [threads=T]
-//!     [scene=fluid|two|solid] [n_per_h=X] [preset=fsisph-hllc|fsisph-paper] [cache] [linear]
+//!     [scene=fluid|two|solid] [n_per_h=X] [preset=fsisph-hllc|fsisph-paper] [cache] [linear|nolinear]
 //! ```
 //!
-//! `linear` turns on FSISPH's linear gradient correction (`fsisph.options.linear_correction`).
+//! `linear` / `nolinear` turn FSISPH's linear gradient correction
+//! (`fsisph.options.linear_correction`) on / off; without either the preset decides (on in
+//! `fsisph-hllc` since 2026-12-18, off in `fsisph-paper`).
 //!
 //! Scenes (periodic unit box, Wendland C4, limited viscosity with Balsara, RK2, compatible
 //! energy; a velocity field 0.1 c sin(2π ·) so the viscosity and the time step see flow):
@@ -41,7 +43,8 @@ struct Args {
     n_per_h: f64,
     preset: String,
     cache: bool,
-    linear: bool,
+    /// `Some(on)` overrides the preset's linear gradient correction.
+    linear: Option<bool>,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -55,20 +58,20 @@ fn parse_args() -> Result<Args, String> {
         n_per_h: 0.0,
         preset: "fsisph-hllc".into(),
         cache: false,
-        linear: false,
+        linear: None,
     };
     for arg in std::env::args().skip(1) {
         if arg == "cache" {
             a.cache = true;
             continue;
         }
-        if arg == "linear" {
-            a.linear = true;
+        if arg == "linear" || arg == "nolinear" {
+            a.linear = Some(arg == "linear");
             continue;
         }
-        let (k, v) = arg
-            .split_once('=')
-            .ok_or_else(|| format!("argument `{arg}` is not key=value (or `cache`, `linear`)"))?;
+        let (k, v) = arg.split_once('=').ok_or_else(|| {
+            format!("argument `{arg}` is not key=value (or `cache`, `linear`, `nolinear`)")
+        })?;
         let num = |what: &str| -> Result<f64, String> {
             v.parse::<f64>()
                 .ok()
@@ -86,7 +89,7 @@ fn parse_args() -> Result<Args, String> {
             "preset" => a.preset = v.into(),
             _ => {
                 return Err(format!(
-                    "unknown key `{k}` (allowed: formulation, dim, n, steps, threads, scene, n_per_h, preset, cache, linear)"
+                    "unknown key `{k}` (allowed: formulation, dim, n, steps, threads, scene, n_per_h, preset, cache, linear, nolinear)"
                 ));
             }
         }
@@ -130,8 +133,11 @@ fn scene_text(a: &Args) -> String {
     if a.formulation == "fsisph" {
         let _ = write!(
             s,
-            "[fsisph]\npreset = \"{}\"\noptions = {{ pair_cache = {}, linear_correction = {} }}\n\n",
-            a.preset, a.cache, a.linear
+            "[fsisph]\npreset = \"{}\"\noptions = {{ pair_cache = {}{} }}\n\n",
+            a.preset,
+            a.cache,
+            a.linear
+                .map_or(String::new(), |on| format!(", linear_correction = {on}"))
         );
     }
     let list = |v: &[String]| format!("[{}]", v.join(", "));
