@@ -408,8 +408,9 @@ fn kh_sharp_psph_and_fsisph_grow_the_mode_beyond_sph() {
 #[ignore = "release-mode acceptance run (minutes): RT at 64x128"]
 fn rayleigh_taylor_growth_rate_within_half_of_theory() {
     // σ = √(A k g) = 1.0233; PSPH and FSISPH within 50 % (the fit of ln(vy_mode) over
-    // t ∈ [0.5, 2] of validation.md §5.3; the mode starts from rest, so sinh growth biases
-    // the fit a little high); classic SPH recorded.
+    // t ∈ [0.5, 2] of validation.md §5.3; classic SPH recorded). The mode starts from rest,
+    // so linear theory's v_y ∝ sinh(σt) fitted the same way gives 1.263, 23 % above σ
+    // (docs/validation.md); the gate keeps σ as its centre, as the issue states it.
     let sigma = 1.0233;
     for f in ALL {
         let o = run_problem("rayleigh-taylor", f, &["scene.end_time=2.0"]);
