@@ -692,10 +692,11 @@ where
         let tpl = tpl.as_ref();
         // Cell-ordered input (see `cell_order`): rows come out ascending without a sort. In
         // 3-D the half stencil (every pair tested once, the lower rows by transposition) is
-        // faster; in 1-D and 2-D, where the stencil holds fewer candidates per neighbour
-        // (9/π ≈ 2.9 in 2-D against 81/(4π) ≈ 6.4 in 3-D), the transposition costs more than
-        // the distance tests it saves, and the full scan is faster (docs/performance.md,
-        // 2026-12-18). The two-pass fill keeps the full scan (it exists to avoid buffers).
+        // faster; in 2-D, where the stencil holds fewer candidates per neighbour (9/π ≈ 2.9
+        // against 81/(4π) ≈ 6.4 in 3-D), the transposition costs more than the distance tests
+        // it saves, and the full scan is faster (measured, docs/performance.md, 2026-12-18).
+        // 1-D (5 cells of R/2: 2.5 candidates per neighbour) takes the full scan on the same
+        // argument; it was not timed. The two-pass fill keeps the full scan (it exists to avoid buffers).
         let cell_ordered = b.idx.iter().enumerate().all(|(s, &i)| i as usize == s);
         if self.fill == FillStrategy::Buffered && cell_ordered && D == 3 {
             half::build(b, pos, tpl, domain, out);

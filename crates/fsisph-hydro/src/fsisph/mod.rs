@@ -85,8 +85,10 @@ pub struct Fsisph<const D: usize, K, Q> {
     /// 1/h per particle for the evaluation's pair loops (scratch, not state).
     inv_h: Vec<f64>,
     /// C_i = M̃_i⁻ᵀ of the linear gradient correction ([`FsisphConfig::linear_correction`],
-    /// spec §1.4), real and ghost, from this evaluation's positions and volumes (scratch,
-    /// not state); empty when the correction is off.
+    /// spec §1.4), real and ghost, from the last evaluation's positions and volumes; empty
+    /// when the correction is off. Recomputed at the start of every evaluation, but kept in
+    /// the checkpoint because a compatible pass after a restart may recompute its pairs
+    /// before the next evaluation.
     corr: Vec<Tensor<D>>,
 }
 
