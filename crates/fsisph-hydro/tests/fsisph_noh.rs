@@ -10,6 +10,8 @@
 //! reference value (the gate is "below"), so it is asserted within 3 % of it —
 //! recorded as an open problem in docs/validation.md. With the linear gradient correction
 //! (2026-12-18; the hllc preset's since): FSISPH paper 0.06126, hllc 0.06192.
+//! With this project's Wendland C4 at n_per_h 3 (C_l 1, C_q 2) every formulation is below its
+//! reference value (the last test); docs/validation.md has the scan over n_per_h.
 
 mod fsisph_support;
 use fsisph_hydro::{DensitySum, Fsisph, FsisphConfig, Psph, PsphConfig, SmoothingConfig};
@@ -86,4 +88,29 @@ fn noh_planar_psph_gather_density_is_worse() {
     let l1 = run_noh_with(f, 100, 1.35);
     eprintln!("psph (gather density): Noh L1(rho) = {l1:.5}");
     assert!(l1 > 0.070, "{l1}");
+}
+
+/// The gate in one set-up for all formulations: this project's Wendland C4 kernel
+/// with n_per_h = 3 and its default viscosity coefficients (limited Monaghan–Gingold,
+/// C_l = 1, C_q = 2; the planar Noh scene's choice), every formulation below the reference
+/// code's value for the same formulation (measured 2026-12-18: SPH 0.05019, PSPH 0.05463,
+/// FSISPH paper 0.05556, hllc 0.05461; margins 7 %, 10 %, 31 %, 32 %). It is not true of every
+/// set-up: at n_per_h 2.5 the paper preset is above (0.0877), at n_per_h 4 SPH and PSPH are
+/// (0.0781, 0.0891), and in the reference code's own set-up PSPH is 1.6 % above (the test
+/// above); docs/validation.md has the whole scan.
+#[test]
+fn noh_planar_every_formulation_beats_its_reference_value_with_wendland_c4() {
+    let reference = |form: Form| match form {
+        Form::Sph => 0.053764,
+        Form::Psph => 0.060679,
+        _ => 0.080318,
+    };
+    for form in [Form::Sph, Form::Psph, Form::FsisphPaper, Form::FsisphHllc] {
+        let l1 = run_noh(form, 100, KernelKind::WendlandC4, 3.0, 1.0, 2.0);
+        eprintln!(
+            "{} (Wendland C4, n_per_h 3): Noh L1(rho) = {l1:.5}",
+            form.label()
+        );
+        assert!(l1 < reference(form), "{}: {l1}", form.label());
+    }
 }
