@@ -157,7 +157,8 @@ pub struct DtVote {
     pub dt: f64,
     /// Particle that set it.
     pub particle: usize,
-    /// Which criterion ("sound speed", "viscosity", "divergence", "acceleration", "pair velocity").
+    /// Which criterion ("sound speed", "viscous diffusion", "viscosity", "divergence",
+    /// "acceleration", "pair velocity").
     pub reason: &'static str,
 }
 

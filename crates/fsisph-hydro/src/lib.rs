@@ -58,8 +58,10 @@ pub use fsisph::{
 pub use material::{DensityUpdate, Material, Materials, check_finite, evaluate_eos};
 pub use psph::{Psph, PsphConfig};
 pub use smoothing::{IdealH, SmoothingConfig};
-pub use sph::{ClassicSph, DensitySum, SphConfig, dt_vote_all, particle_dt_vote};
+pub use sph::{
+    ClassicSph, DensitySum, SphConfig, VISCOUS_DIFFUSION_NUMBER, dt_vote_all, particle_dt_vote,
+};
 pub use viscosity::{
     AnyViscosity, ArtificialViscosity, LimitedMonaghanGingold, MonaghanGingold, ViscosityPair,
-    ViscousTerms, balsara, balsara_factors, curl_magnitude,
+    ViscousTerms, balsara, balsara_factors, curl_magnitude, viscous_stiffness,
 };

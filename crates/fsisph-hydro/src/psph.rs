@@ -49,6 +49,8 @@ pub struct PsphConfig {
 pub struct Psph<const D: usize, K, Q> {
     kernel: K,
     viscosity: Q,
+    /// The viscosity's stiffness K′ C_l for the viscous-diffusion time-step limit.
+    visc_k: f64,
     config: PsphConfig,
     ideal_h: IdealH,
     /// γ − 1 per material index.
@@ -86,9 +88,11 @@ where
     /// A PSPH formulation.
     pub fn new(kernel: K, viscosity: Q, config: PsphConfig) -> Self {
         let ideal_h = IdealH::new::<K, D>(&kernel, config.smoothing);
+        let visc_k = crate::viscous_stiffness(&kernel, &viscosity);
         Self {
             kernel,
             viscosity,
+            visc_k,
             config,
             ideal_h,
             gm1: Vec::new(),
@@ -482,6 +486,13 @@ where
         derivs: &Derivatives<D>,
         cfl: f64,
     ) -> DtVote {
-        dt_vote_all(sys, thermo, derivs, self.config.smoothing.n_per_h, cfl)
+        dt_vote_all(
+            sys,
+            thermo,
+            derivs,
+            self.config.smoothing.n_per_h,
+            self.visc_k,
+            cfl,
+        )
     }
 }

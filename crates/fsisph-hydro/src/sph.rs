@@ -80,6 +80,8 @@ const BLOCK: usize = 128;
 pub struct ClassicSph<const D: usize, K, Q> {
     kernel: K,
     viscosity: Q,
+    /// The viscosity's stiffness K′ C_l for the viscous-diffusion time-step limit.
+    visc_k: f64,
     config: SphConfig,
     ideal_h: IdealH,
     /// Grad-h factors Ω (real and ghost particles).
@@ -257,9 +259,11 @@ where
     /// A classic-SPH formulation.
     pub fn new(kernel: K, viscosity: Q, config: SphConfig) -> Self {
         let ideal_h = IdealH::new::<K, D>(&kernel, config.smoothing);
+        let visc_k = crate::viscous_stiffness(&kernel, &viscosity);
         Self {
             kernel,
             viscosity,
+            visc_k,
             config,
             ideal_h,
             omega: Vec::new(),
@@ -908,37 +912,65 @@ where
         derivs: &Derivatives<D>,
         cfl: f64,
     ) -> DtVote {
-        dt_vote_all(sys, thermo, derivs, self.config.smoothing.n_per_h, cfl)
+        dt_vote_all(
+            sys,
+            thermo,
+            derivs,
+            self.config.smoothing.n_per_h,
+            self.visc_k,
+            cfl,
+        )
     }
 }
 
 /// The smallest [`particle_dt_vote`] over the real particles, times `cfl`: the time-step vote
-/// every formulation shares (ℓ = h/n_perh). `min` is exact in any order, and ties go to the
-/// lower index, so the vote does not depend on the thread count.
+/// every formulation shares (ℓ = h/n_perh). `visc_k` is the viscosity's stiffness K′ C_l
+/// ([`crate::viscous_stiffness`]; 0 for none). `min` is exact in any order, and ties go to
+/// the lower index, so the vote does not depend on the thread count.
 pub fn dt_vote_all<const D: usize>(
     sys: &HydroSystem<'_, D>,
     thermo: &Thermo,
     derivs: &Derivatives<D>,
     n_per_h: f64,
+    visc_k: f64,
     cfl: f64,
 ) -> DtVote {
     let part = sys.particles;
     let mut v = (0..sys.n_real)
         .into_par_iter()
         .with_min_len(BLOCK)
-        .map(|i| particle_dt_vote(i, part.h()[i] / n_per_h, thermo, part.rho()[i], derivs))
+        .map(|i| {
+            let h = part.h()[i];
+            particle_dt_vote(i, h / n_per_h, h, visc_k, thermo, part.rho()[i], derivs)
+        })
         .reduce(DtVote::unconstrained, DtVote::min);
     v.dt *= cfl;
     v
 }
 
+/// Largest step, in units of the viscous relaxation time h/(K′ C_l c), before the CFL factor:
+/// with the default CFL 0.25 the step is at most 0.75 h/(K′ C_l c).
+///
+/// Measured on planar Noh (1-D, N = 100, limited Monaghan–Gingold; docs/validation.md,
+/// "Viscous time-step limit"): without this limit the post-shock state rings once
+/// dt K′ C_l c/h exceeds 1.3–3.1 (Wendland C2/C4/C6 at n_per_h 2–4, C_l 2–3; the onset
+/// moves with the kernel and n_per_h, the lowest seen was 1.27), so 0.75 keeps a factor
+/// ≥ 1.7 from every onset seen. It is inactive wherever K′ C_l / n_per_h < 3, which covers
+/// every shipped scene and both presets (the largest, Wendland C6 at n_per_h 4 with C_l 1 in
+/// 1-D, is 2.8), so their steps and results are unchanged.
+pub const VISCOUS_DIFFUSION_NUMBER: f64 = 3.0;
+
 /// The per-particle time-step criteria of spec §4.3 with length ℓ = h/n_perh: sound speed
 /// ℓ/c, viscosity ℓ/√(Q_max/ρ), velocity divergence 1/|∇·v|, acceleration √(ℓ/|a|) (the
 /// usual Monaghan form; the reference code's 0.1·max(ℓ/|v|, |v|/|a|) is not used) and pair
-/// velocity ℓ/max|v_ij|. Shared by every formulation.
+/// velocity ℓ/max|v_ij|; and, not in the reference code, viscous diffusion
+/// [`VISCOUS_DIFFUSION_NUMBER`]·h/(K′ C_l c) with `visc_k` = K′ C_l (skipped when 0).
+/// Shared by every formulation.
 pub fn particle_dt_vote<const D: usize>(
     i: usize,
     ell: f64,
+    h: f64,
+    visc_k: f64,
     thermo: &Thermo,
     rho: f64,
     d: &Derivatives<D>,
@@ -953,7 +985,14 @@ pub fn particle_dt_vote<const D: usize>(
             };
         }
     };
-    vote(ell / thermo.sound_speed[i].max(1e-300), "sound speed");
+    let c = thermo.sound_speed[i].max(1e-300);
+    vote(ell / c, "sound speed");
+    if visc_k > 0.0 {
+        vote(
+            VISCOUS_DIFFUSION_NUMBER * h / (visc_k * c),
+            "viscous diffusion",
+        );
+    }
     if d.max_q[i] > 0.0 {
         vote(ell / (d.max_q[i] / rho).sqrt(), "viscosity");
     }

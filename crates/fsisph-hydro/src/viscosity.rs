@@ -72,6 +72,12 @@ pub trait ArtificialViscosity<const D: usize>: Send + Sync + Clone + std::fmt::D
     fn uses_balsara(&self) -> bool;
     /// ε² in the Balsara denominator and in μ (spec §2.1; reference default 1e-2).
     fn epsilon2(&self) -> f64;
+    /// Upper bound of the coefficient of the term linear in μ (C_l for Monaghan–Gingold),
+    /// for the viscous-diffusion time-step limit ([`viscous_stiffness`]). The default, 0,
+    /// opts out of that limit; a viscosity with a linear term should return its coefficient.
+    fn linear_coefficient(&self) -> f64 {
+        0.0
+    }
 }
 
 /// Monaghan–Gingold viscosity (spec §2.1), optionally with the Balsara shear switch.
@@ -148,6 +154,9 @@ impl<const D: usize> ArtificialViscosity<D> for MonaghanGingold {
     fn epsilon2(&self) -> f64 {
         self.epsilon2
     }
+    fn linear_coefficient(&self) -> f64 {
+        self.c_l
+    }
 }
 
 /// Limited Monaghan–Gingold (spec §2.2): the velocities are reconstructed linearly to the pair
@@ -222,6 +231,11 @@ impl<const D: usize> ArtificialViscosity<D> for LimitedMonaghanGingold {
     fn epsilon2(&self) -> f64 {
         self.base.epsilon2
     }
+    /// The limiter only removes the reconstructed part of v_ij, so the stiffness with
+    /// respect to a velocity perturbation is at most the base viscosity's.
+    fn linear_coefficient(&self) -> f64 {
+        self.base.c_l
+    }
 }
 
 /// Either viscosity, chosen at run time (a scene names one). The match is loop-invariant, so
@@ -261,6 +275,59 @@ impl<const D: usize> ArtificialViscosity<D> for AnyViscosity {
             AnyViscosity::Limited(q) => q.base.epsilon2,
         }
     }
+    fn linear_coefficient(&self) -> f64 {
+        match self {
+            AnyViscosity::MonaghanGingold(q) => q.c_l,
+            AnyViscosity::Limited(q) => q.base.c_l,
+        }
+    }
+}
+
+/// Stiffness of a viscosity's linear term, K′ C_l, so that a particle of sound speed c and
+/// smoothing length h relaxes a velocity perturbation at a rate of at most K′ C_l c / h; the
+/// time step is limited to a multiple of h / (K′ C_l c) ([`crate::particle_dt_vote`]).
+///
+/// Why. The linear term Π = −C_l c μ/ρ with μ = h v_ij·r_ij/(r² + ε²h²) is a diffusion of
+/// momentum; an explicit step longer than its relaxation time amplifies the shortest
+/// (particle-scale) velocity modes. The sound-speed limit alone does not prevent that: it
+/// scales with the particle spacing, the viscous one with h/C_l and the kernel's shape
+/// (measured on planar Noh, 1-D, docs/validation.md: Wendland C4 at n_per_h 2.5 with C_l = 2
+/// rings at CFL 0.25 and not at 0.15).
+///
+/// What. The rate at which the linear term pulls v_i towards its neighbours is, per unit
+/// c/h, Σ_j V_j h |r_ij·∇W_ij|/(r² + ε²h²) for every pair viscous; on a uniform lattice
+/// this is the integral K_D = S_D ∫ q^D |w′(q)|/(q² + ε²) dq (S_D = 2, 2π, 4π), and a
+/// perturbation along one direction feels the share 1/D of it (the force acts along
+/// r̂_ij, ⟨cos² θ⟩ = 1/D), so K′ = K_D / D. Computed by the midpoint rule on 4096 cells of
+/// q ∈ [0, extent] (the integrand is smooth; the rule's error is far below the ~2× margin of
+/// the limit). Values with ε² = 0.01: Wendland C4 9.0, 7.3, 5.4 in 1, 2, 3-D; Wendland C2
+/// 6.7, 5.8, 4.2; Wendland C6 11.2, 8.8, 6.6; cubic spline 2.25, 1.35, 0.98; quintic spline
+/// 1.59, 0.93, 0.66 (B-splines have h = half or a third of the support, so their μ, and with
+/// it their stiffness per C_l, is smaller).
+pub fn viscous_stiffness<const D: usize, K: sph_kernels::Kernel<D>, Q: ArtificialViscosity<D>>(
+    kernel: &K,
+    viscosity: &Q,
+) -> f64 {
+    let c_l = viscosity.linear_coefficient();
+    if c_l <= 0.0 {
+        return 0.0;
+    }
+    let eps2 = viscosity.epsilon2();
+    let s_d = match D {
+        1 => 2.0,
+        2 => 2.0 * std::f64::consts::PI,
+        _ => 4.0 * std::f64::consts::PI,
+    };
+    const CELLS: usize = 4096;
+    let dq = kernel.extent() / CELLS as f64;
+    let integral: f64 = (0..CELLS)
+        .map(|k| {
+            let q = (k as f64 + 0.5) * dq;
+            q.powi(D as i32) * kernel.dw_dq(q).abs() / (q * q + eps2)
+        })
+        .sum::<f64>()
+        * dq;
+    c_l * s_d * integral / D as f64
 }
 
 /// Balsara factor B = |∇·v| / (|∇·v| + |∇×v| + ε² c/h) from a velocity gradient (spec §2.1).

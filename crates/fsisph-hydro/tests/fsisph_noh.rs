@@ -93,9 +93,9 @@ fn noh_planar_psph_gather_density_is_worse() {
 /// The gate in one set-up for all formulations: this project's Wendland C4 kernel
 /// with n_per_h = 3 and its default viscosity coefficients (limited Monaghan–Gingold,
 /// C_l = 1, C_q = 2; the planar Noh scene's choice), every formulation below the reference
-/// code's value for the same formulation (measured 2026-12-18: SPH 0.05019, PSPH 0.05463,
-/// FSISPH paper 0.05556, hllc 0.05461; margins 7 %, 10 %, 31 %, 32 %). It is not true of every
-/// set-up: at n_per_h 2.5 the paper preset is above (0.0877), at n_per_h 4 SPH and PSPH are
+/// code's value for the same formulation (measured 2026-12-18: SPH 0.05008, PSPH 0.05463,
+/// FSISPH paper 0.05556, hllc 0.05460; margins 7 %, 10 %, 31 %, 32 %). It is not true of every
+/// set-up: at n_per_h 2.5 the paper preset is above (0.0885), at n_per_h 4 SPH and PSPH are
 /// (0.0781, 0.0891), and in the reference code's own set-up PSPH is 1.6 % above (the test
 /// above); docs/validation.md has the whole scan.
 #[test]

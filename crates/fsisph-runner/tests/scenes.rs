@@ -431,3 +431,35 @@ fn inflow_and_outflow_planes_are_checked_and_named() {
     });
     assert!(m.contains("unknown field `speed`"), "{m}");
 }
+
+/// The viscous-diffusion time-step limit (`fsisph_hydro::VISCOUS_DIFFUSION_NUMBER`) was
+/// added so that strong viscosity cannot ring; it must stay inactive for every shipped scene
+/// (and so leave their steps and results bitwise as they were): there K′ C_l / n_per_h must
+/// be below the number, since the limit binds only above it.
+#[test]
+fn the_viscous_time_step_limit_is_inactive_in_every_shipped_scene() {
+    use fsisph_hydro::{VISCOUS_DIFFUSION_NUMBER, viscous_stiffness};
+    let mut dirs = vec![scenes_dir(), scenes_dir().join("extremes")];
+    let mut checked = 0;
+    while let Some(dir) = dirs.pop() {
+        for e in list_scenes(&dir).unwrap() {
+            let src = SceneSource::read(&e.path, vec![]).unwrap();
+            let s = src.parse().unwrap_or_else(|err| panic!("{err}"));
+            let q = fsisph_runner::viscosity(&s);
+            let kind = s.kernel.kind;
+            let k = match s.scene.dim {
+                1 => viscous_stiffness::<1, _, _>(&kind, &q),
+                2 => viscous_stiffness::<2, _, _>(&kind, &q),
+                _ => viscous_stiffness::<3, _, _>(&kind, &q),
+            };
+            let ratio = k / s.kernel.n_per_h;
+            assert!(
+                ratio < VISCOUS_DIFFUSION_NUMBER,
+                "{}: K'C_l/n_per_h = {ratio:.3}",
+                e.path.display()
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 20, "{checked}");
+}

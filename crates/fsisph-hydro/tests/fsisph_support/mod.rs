@@ -298,6 +298,12 @@ pub fn noh_viscosity(n_per_h: f64, c_l: f64, c_q: f64) -> AnyViscosity {
 /// Planar Noh (N particles, n_per_h for the initial h) with a ready formulation: L1(ρ) at
 /// t = 0.6 in the reference code's windowed norm.
 pub fn run_noh_with(f: AnyForm<1>, n: usize, n_per_h: f64) -> f64 {
+    run_noh_cfl(f, n, n_per_h, IntegratorConfig::default().cfl).0
+}
+
+/// As [`run_noh_with`] with the CFL factor `cfl`: (L1(ρ), steps taken, whether the viscous
+/// diffusion limit set any step).
+pub fn run_noh_cfl(f: AnyForm<1>, n: usize, n_per_h: f64, cfl: f64) -> (f64, u64, bool) {
     let gamma = 5.0 / 3.0;
     let mut materials = Materials::new();
     materials.add("gas", gas(gamma)).unwrap();
@@ -320,7 +326,10 @@ pub fn run_noh_with(f: AnyForm<1>, n: usize, n_per_h: f64) -> f64 {
         Domain::open(),
         f,
         CellList::default(),
-        IntegratorConfig::default(),
+        IntegratorConfig {
+            cfl,
+            ..IntegratorConfig::default()
+        },
     )
     .unwrap();
     sim.add_wall(ReflectingWall {
@@ -330,8 +339,10 @@ pub fn run_noh_with(f: AnyForm<1>, n: usize, n_per_h: f64) -> f64 {
     });
     sim.initialize().unwrap();
     let t_end = 0.6;
+    let mut viscous_limited = false;
     while sim.time() < t_end {
-        sim.step(t_end).unwrap();
+        let report = sim.step(t_end).unwrap();
+        viscous_limited |= report.vote.reason == "viscous diffusion";
     }
     let parts = sim.real_particles();
     let x: Vec<f64> = parts.pos().iter().map(|v| v.x).collect();
@@ -341,9 +352,10 @@ pub fn run_noh_with(f: AnyForm<1>, n: usize, n_per_h: f64) -> f64 {
         .iter()
         .map(|&xi| if xi < xs { 4.0 } else { 1.0 })
         .collect();
-    spheral_gridpnorm(&x, parts.rho(), &exact, 0.05, 0.35)
+    let l1 = spheral_gridpnorm(&x, parts.rho(), &exact, 0.05, 0.35)
         .unwrap()
-        .l1
+        .l1;
+    (l1, sim.steps(), viscous_limited)
 }
 
 /// The pressure the formulation itself works with, for the real particles: PSPH's smoothed
