@@ -165,6 +165,17 @@ fn report(outcome: RunOutcome) {
                 "  energy error {:.3e}  momentum error {:.3e}",
                 summary.energy_error_relative, summary.momentum_error
             );
+            let limits: Vec<String> = summary
+                .extra
+                .iter()
+                .filter_map(|(k, v)| {
+                    let name = k.strip_prefix("dt_limit_")?.strip_suffix("_steps")?;
+                    Some(format!("{} {v}", name.replace('_', " ")))
+                })
+                .collect();
+            if !limits.is_empty() {
+                println!("  steps limited by: {}", limits.join(", "));
+            }
             if !l1.is_empty() {
                 let parts: Vec<String> = l1.iter().map(|(k, v)| format!("{k} {v:.5}")).collect();
                 println!("  vs exact: {}", parts.join("  "));

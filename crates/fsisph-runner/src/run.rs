@@ -292,6 +292,9 @@ struct Session<'a, const D: usize> {
     started: Instant,
     series: Option<VtuSeries>,
     diag: Option<ProblemDiagnostics>,
+    /// How many of this process's steps each time-step criterion limited (a resumed run
+    /// counts its last segment only, like the phase times; not checkpointed).
+    dt_limits: std::collections::BTreeMap<&'static str, u64>,
 }
 
 impl<const D: usize> Session<'_, D>
@@ -459,6 +462,7 @@ where
         started: Instant::now(),
         series,
         diag,
+        dt_limits: Default::default(),
     };
     if !resumed {
         s.snapshot(0)?;
@@ -501,6 +505,7 @@ where
                 Ok(info) => info,
                 Err(e) => return Err(s.fail(e.to_string())),
             };
+            *s.dt_limits.entry(info.vote.reason).or_insert(0) += 1;
             // O(N) per step, against a step's O(N × neighbours) pair loops.
             s.book
                 .run_min
@@ -627,6 +632,14 @@ where
         ("update", t.update),
     ] {
         extra.insert(format!("phase_{name}_seconds"), secs);
+    }
+    // Which criterion set the steps (`dt_limit_<criterion>_steps`, e.g. `sound_speed`,
+    // `viscous_diffusion`): tells a user why a run takes the steps it takes.
+    for (reason, count) in &s.dt_limits {
+        extra.insert(
+            format!("dt_limit_{}_steps", reason.replace(' ', "_")),
+            *count as f64,
+        );
     }
     extra.insert("min_rho_over_run".into(), s.book.run_min.rho);
     extra.insert("min_u_over_run".into(), s.book.run_min.u);

@@ -104,6 +104,47 @@ fn output_contract_files_header_and_summary_keys() {
         rep.summary.energy_error_relative
     );
     assert!(rep.l1.contains_key("l1_rho"));
+    // Every step of a fresh run is attributed to exactly one time-step criterion.
+    let limited: f64 = rep
+        .summary
+        .extra
+        .iter()
+        .filter(|(k, _)| k.starts_with("dt_limit_") && k.ends_with("_steps"))
+        .map(|(_, v)| *v)
+        .sum();
+    assert_eq!(limited, rep.summary.steps as f64, "{:?}", rep.summary.extra);
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn strong_viscosity_steps_are_reported_as_limited_by_viscous_diffusion() {
+    // Wendland C4 at n_per_h 2.5 with C_l = 2: K′C_l/n_per_h = 7.2, above the limit's 3, so
+    // the viscous-diffusion criterion sets (nearly) every step; the shipped scene (C_l 1,
+    // n_per_h 4) never hits it.
+    let out = out_dir("viscous-limit");
+    let strong = finished(run(
+        &scene(
+            "noh-planar.toml",
+            &[
+                "output.formats=[]",
+                "kernel.n_per_h=2.5",
+                "viscosity.c_l=2.0",
+            ],
+        ),
+        opts(&out, 1),
+    ));
+    let n = |rep: &RunReport, k: &str| rep.summary.extra.get(k).copied().unwrap_or(0.0);
+    let viscous = n(&strong, "dt_limit_viscous_diffusion_steps");
+    assert!(
+        viscous > 0.9 * strong.summary.steps as f64,
+        "{:?}",
+        strong.summary.extra
+    );
+    let shipped = finished(run(
+        &scene("noh-planar.toml", &["output.formats=[]"]),
+        opts(&out, 1),
+    ));
+    assert_eq!(n(&shipped, "dt_limit_viscous_diffusion_steps"), 0.0);
     std::fs::remove_dir_all(&out).unwrap();
 }
 
