@@ -59,7 +59,8 @@ pub use material::{DensityUpdate, Material, Materials, check_finite, evaluate_eo
 pub use psph::{Psph, PsphConfig};
 pub use smoothing::{IdealH, SmoothingConfig};
 pub use sph::{
-    ClassicSph, DensitySum, SphConfig, VISCOUS_DIFFUSION_NUMBER, dt_vote_all, particle_dt_vote,
+    ClassicSph, DensitySum, SphConfig, StepLimits, VISCOUS_DIFFUSION_NUMBER, dt_vote_all,
+    particle_dt_vote,
 };
 pub use viscosity::{
     AnyViscosity, ArtificialViscosity, LimitedMonaghanGingold, MonaghanGingold, ViscosityPair,

@@ -49,8 +49,8 @@ pub struct PsphConfig {
 pub struct Psph<const D: usize, K, Q> {
     kernel: K,
     viscosity: Q,
-    /// The viscosity's stiffness K′ C_l for the viscous-diffusion time-step limit.
-    visc_k: f64,
+    /// What the time-step vote needs (n_perh, the viscosity's stiffness).
+    limits: crate::sph::StepLimits,
     config: PsphConfig,
     ideal_h: IdealH,
     /// γ − 1 per material index.
@@ -88,11 +88,11 @@ where
     /// A PSPH formulation.
     pub fn new(kernel: K, viscosity: Q, config: PsphConfig) -> Self {
         let ideal_h = IdealH::new::<K, D>(&kernel, config.smoothing);
-        let visc_k = crate::viscous_stiffness(&kernel, &viscosity);
+        let limits = crate::sph::StepLimits::new(&kernel, &viscosity, config.smoothing.n_per_h);
         Self {
             kernel,
             viscosity,
-            visc_k,
+            limits,
             config,
             ideal_h,
             gm1: Vec::new(),
@@ -486,13 +486,6 @@ where
         derivs: &Derivatives<D>,
         cfl: f64,
     ) -> DtVote {
-        dt_vote_all(
-            sys,
-            thermo,
-            derivs,
-            self.config.smoothing.n_per_h,
-            self.visc_k,
-            cfl,
-        )
+        dt_vote_all(sys, thermo, derivs, &self.limits, cfl)
     }
 }

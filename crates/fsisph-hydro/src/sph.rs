@@ -80,8 +80,8 @@ const BLOCK: usize = 128;
 pub struct ClassicSph<const D: usize, K, Q> {
     kernel: K,
     viscosity: Q,
-    /// The viscosity's stiffness K′ C_l for the viscous-diffusion time-step limit.
-    visc_k: f64,
+    /// What the time-step vote needs (n_perh, the viscosity's stiffness).
+    limits: crate::sph::StepLimits,
     config: SphConfig,
     ideal_h: IdealH,
     /// Grad-h factors Ω (real and ghost particles).
@@ -259,11 +259,11 @@ where
     /// A classic-SPH formulation.
     pub fn new(kernel: K, viscosity: Q, config: SphConfig) -> Self {
         let ideal_h = IdealH::new::<K, D>(&kernel, config.smoothing);
-        let visc_k = crate::viscous_stiffness(&kernel, &viscosity);
+        let limits = crate::sph::StepLimits::new(&kernel, &viscosity, config.smoothing.n_per_h);
         Self {
             kernel,
             viscosity,
-            visc_k,
+            limits,
             config,
             ideal_h,
             omega: Vec::new(),
@@ -912,30 +912,46 @@ where
         derivs: &Derivatives<D>,
         cfl: f64,
     ) -> DtVote {
-        dt_vote_all(
-            sys,
-            thermo,
-            derivs,
-            self.config.smoothing.n_per_h,
-            self.visc_k,
-            cfl,
-        )
+        dt_vote_all(sys, thermo, derivs, &self.limits, cfl)
+    }
+}
+
+/// What the shared time-step vote needs from a formulation besides the state: ℓ = h/n_perh
+/// and the viscosity's stiffness K′ C_l ([`crate::viscous_stiffness`]; 0 for none).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepLimits {
+    /// Particles per smoothing length (ℓ = h/n_perh).
+    pub n_per_h: f64,
+    /// K′ C_l of the viscosity with the formulation's kernel.
+    pub visc_k: f64,
+}
+
+impl StepLimits {
+    /// The limits of a formulation with this kernel, viscosity and n_perh.
+    pub fn new<const D: usize, K: Kernel<D>, Q: ArtificialViscosity<D>>(
+        kernel: &K,
+        viscosity: &Q,
+        n_per_h: f64,
+    ) -> Self {
+        Self {
+            n_per_h,
+            visc_k: crate::viscous_stiffness(kernel, viscosity),
+        }
     }
 }
 
 /// The smallest [`particle_dt_vote`] over the real particles, times `cfl`: the time-step vote
-/// every formulation shares (ℓ = h/n_perh). `visc_k` is the viscosity's stiffness K′ C_l
-/// ([`crate::viscous_stiffness`]; 0 for none). `min` is exact in any order, and ties go to
-/// the lower index, so the vote does not depend on the thread count.
+/// every formulation shares. `min` is exact in any order, and ties go to the lower index, so
+/// the vote does not depend on the thread count.
 pub fn dt_vote_all<const D: usize>(
     sys: &HydroSystem<'_, D>,
     thermo: &Thermo,
     derivs: &Derivatives<D>,
-    n_per_h: f64,
-    visc_k: f64,
+    limits: &StepLimits,
     cfl: f64,
 ) -> DtVote {
     let part = sys.particles;
+    let StepLimits { n_per_h, visc_k } = *limits;
     let mut v = (0..sys.n_real)
         .into_par_iter()
         .with_min_len(BLOCK)

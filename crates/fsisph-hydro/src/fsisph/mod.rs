@@ -56,8 +56,8 @@ const FIJ_GUARD: f64 = 1e-2;
 pub struct Fsisph<const D: usize, K, Q> {
     kernel: K,
     viscosity: Q,
-    /// The viscosity's stiffness K′ C_l for the viscous-diffusion time-step limit.
-    visc_k: f64,
+    /// What the time-step vote needs (n_perh, the viscosity's stiffness).
+    limits: crate::sph::StepLimits,
     config: FsisphConfig,
     ideal_h: IdealH,
     n_mat: usize,
@@ -170,11 +170,11 @@ where
     pub fn new(kernel: K, viscosity: Q, config: FsisphConfig) -> Result<Self, HydroError> {
         config.validate()?;
         let ideal_h = IdealH::new::<K, D>(&kernel, config.smoothing);
-        let visc_k = crate::viscous_stiffness(&kernel, &viscosity);
+        let limits = crate::sph::StepLimits::new(&kernel, &viscosity, config.smoothing.n_per_h);
         Ok(Self {
             kernel,
             viscosity,
-            visc_k,
+            limits,
             config,
             ideal_h,
             n_mat: 0,
@@ -1307,14 +1307,7 @@ where
         derivs: &Derivatives<D>,
         cfl: f64,
     ) -> DtVote {
-        let v = dt_vote_all(
-            sys,
-            thermo,
-            derivs,
-            self.config.smoothing.n_per_h,
-            self.visc_k,
-            cfl,
-        );
+        let v = dt_vote_all(sys, thermo, derivs, &self.limits, cfl);
         if v.dt.is_finite() {
             self.set_step_hint(v.dt);
         }
