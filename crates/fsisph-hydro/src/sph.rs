@@ -972,8 +972,10 @@ pub fn dt_vote_all<const D: usize>(
 /// dt K′ C_l c/h exceeds 1.3–3.1 (Wendland C2/C4/C6 at n_per_h 2–4, C_l 2–3; the onset
 /// moves with the kernel and n_per_h, the lowest seen was 1.27), so 0.75 keeps a factor
 /// ≥ 1.7 from every onset seen. It is inactive wherever K′ C_l / n_per_h < 3, which covers
-/// every shipped scene and both presets (the largest, Wendland C6 at n_per_h 4 with C_l 1 in
-/// 1-D, is 2.8), so their steps and results are unchanged.
+/// every shipped scene (a test checks) and the trade-off ladder's kernels (the largest,
+/// Wendland C6 at n_per_h 4 with C_l 1 in 1-D, is 2.8), so their steps and results are
+/// unchanged. It is conservative elsewhere: Wendland C4 at n_per_h 2.5 with C_l 1 (3.6) did
+/// not ring without it, and now takes ~1.2× the steps.
 pub const VISCOUS_DIFFUSION_NUMBER: f64 = 3.0;
 
 /// The per-particle time-step criteria of spec §4.3 with length ℓ = h/n_perh: sound speed

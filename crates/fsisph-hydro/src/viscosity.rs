@@ -291,8 +291,8 @@ impl<const D: usize> ArtificialViscosity<D> for AnyViscosity {
 /// momentum; an explicit step longer than its relaxation time amplifies the shortest
 /// (particle-scale) velocity modes. The sound-speed limit alone does not prevent that: it
 /// scales with the particle spacing, the viscous one with h/C_l and the kernel's shape
-/// (measured on planar Noh, 1-D, docs/validation.md: Wendland C4 at n_per_h 2.5 with C_l = 2
-/// rings at CFL 0.25 and not at 0.15).
+/// (planar Noh, 1-D, docs/validation.md: without the limit, Wendland C4 at n_per_h 2.5 with
+/// C_l = 2 rang at CFL 0.25 but not at 0.2).
 ///
 /// What. The rate at which the linear term pulls v_i towards its neighbours is, per unit
 /// c/h, Σ_j V_j h |r_ij·∇W_ij|/(r² + ε²h²) for every pair viscous; on a uniform lattice
@@ -304,6 +304,19 @@ impl<const D: usize> ArtificialViscosity<D> for AnyViscosity {
 /// 6.7, 5.8, 4.2; Wendland C6 11.2, 8.8, 6.6; cubic spline 2.25, 1.35, 0.98; quintic spline
 /// 1.59, 0.93, 0.66 (B-splines have h = half or a third of the support, so their μ, and with
 /// it their stiffness per C_l, is smaller).
+///
+/// ```
+/// use fsisph_hydro::{AnyViscosity, MonaghanGingold, viscous_stiffness};
+/// use sph_kernels::WendlandC4;
+/// let q = AnyViscosity::MonaghanGingold(MonaghanGingold {
+///     c_l: 1.0, c_q: 2.0, balsara: false, epsilon2: 1e-2,
+/// });
+/// let k = viscous_stiffness::<2, _, _>(&WendlandC4, &q);
+/// assert!((k - 7.3).abs() < 0.05);
+/// // The limit binds where K′ C_l / n_per_h exceeds VISCOUS_DIFFUSION_NUMBER (3):
+/// // not at this project's usual n_per_h = 4 with C_l = 1.
+/// assert!(k / 4.0 < fsisph_hydro::VISCOUS_DIFFUSION_NUMBER);
+/// ```
 pub fn viscous_stiffness<const D: usize, K: sph_kernels::Kernel<D>, Q: ArtificialViscosity<D>>(
     kernel: &K,
     viscosity: &Q,
