@@ -975,7 +975,8 @@ pub fn dt_vote_all<const D: usize>(
 /// every shipped scene (a test checks) and the trade-off ladder's kernels (the largest,
 /// Wendland C6 at n_per_h 4 with C_l 1 in 1-D, is 2.8), so their steps and results are
 /// unchanged. It is conservative elsewhere: Wendland C4 at n_per_h 2.5 with C_l 1 (3.6) did
-/// not ring without it, and now takes ~1.2× the steps.
+/// not ring without it; there the limit is 0.83× the sound-speed step, and planar Noh took
+/// 865 steps against 839 (the pair-velocity vote was nearly as strict already).
 pub const VISCOUS_DIFFUSION_NUMBER: f64 = 3.0;
 
 /// The per-particle time-step criteria of spec §4.3 with length ℓ = h/n_perh: sound speed

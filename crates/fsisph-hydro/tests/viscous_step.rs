@@ -43,14 +43,19 @@ where
     sum / D as f64
 }
 
-#[test]
-fn the_stiffness_integral_matches_a_lattice_sum() {
-    let q = AnyViscosity::MonaghanGingold(MonaghanGingold {
-        c_l: 1.0,
+/// Plain Monaghan–Gingold with linear coefficient `c_l` (C_q 2, ε² 0.01, no Balsara).
+fn mg(c_l: f64) -> AnyViscosity {
+    AnyViscosity::MonaghanGingold(MonaghanGingold {
+        c_l,
         c_q: 2.0,
         balsara: false,
         epsilon2: 1e-2,
-    });
+    })
+}
+
+#[test]
+fn the_stiffness_integral_matches_a_lattice_sum() {
+    let q = mg(1.0);
     // 0.5 %: the integrand varies on the scale ε h = 0.1 h near the origin, which these
     // lattices resolve to ~1e-3; the radial rule (4096 cells) is far finer.
     for kind in [
@@ -83,21 +88,11 @@ fn the_stiffness_integral_matches_a_lattice_sum() {
         }
     }
     // It scales with C_l and vanishes without a linear term.
-    let q2 = AnyViscosity::MonaghanGingold(MonaghanGingold {
-        c_l: 2.0,
-        c_q: 2.0,
-        balsara: false,
-        epsilon2: 1e-2,
-    });
+    let q2 = mg(2.0);
     let k = KernelKind::WendlandC4;
     let ratio = viscous_stiffness::<2, _, _>(&k, &q2) / viscous_stiffness::<2, _, _>(&k, &q);
     assert!((ratio - 2.0).abs() < 1e-12, "{ratio}");
-    let q0 = AnyViscosity::MonaghanGingold(MonaghanGingold {
-        c_l: 0.0,
-        c_q: 2.0,
-        balsara: false,
-        epsilon2: 1e-2,
-    });
+    let q0 = mg(0.0);
     assert_eq!(viscous_stiffness::<2, _, _>(&k, &q0), 0.0);
 }
 
