@@ -78,8 +78,8 @@ pub use images::{
     plot_diagnostics, render_comparison,
 };
 pub use report::{
-    COST_DEFINITION, DIAGNOSTIC_SAMPLES, DiagnosticEntry, REPORT_SCHEMA, Report, RunEntry, Sample,
-    core_us_per_particle_step,
+    COST_DEFINITION, DIAGNOSTIC_SAMPLES, DiagnosticEntry, FailedRun, REPORT_SCHEMA, Report,
+    RunEntry, Sample, core_us_per_particle_step,
 };
 
 use fsisph_runner::{AnyCheckpoint, ProgressFn, RunError, RunOptions, RunOutcome, SceneEntry};
@@ -550,12 +550,15 @@ pub fn resolve_field(scene: &Scene, field: Option<&str>) -> Result<String, Compa
 }
 
 /// Read the finished runs `formulations` from `dir/<f>/` and write the comparison into
-/// `dir`: `<field>.png`, one plot per diagnostic, `report.md` and `report.json`.
+/// `dir`: `<field>.png`, one plot per diagnostic, `report.md` and `report.json`. The runs
+/// in `failed` (formulation, error) are listed with their error, and the diagnostics a run
+/// wrote before it stopped are plotted beside the others.
 pub fn analyse(
     source: &SceneSource,
     scene: &Scene,
     dir: &Path,
     formulations: &[String],
+    failed: &[(String, String)],
     field: &str,
     schedule: Schedule,
 ) -> Result<Report, CompareError> {
@@ -591,6 +594,18 @@ pub fn analyse(
             state,
         });
         diags.push((formulation_label(f), d));
+    }
+    let mut failed_runs = Vec::new();
+    for (f, error) in failed {
+        let run_dir = dir.join(f);
+        let d = if stopped_in(&run_dir, error) {
+            Diagnostics::read(&run_dir.join("diagnostics.csv"))?
+        } else {
+            None
+        };
+        let run = FailedRun::new(f, error, d.as_ref());
+        diags.push((run.curve_label(), d));
+        failed_runs.push(run);
     }
     let t_end = entries.first().map_or(scene.scene.end_time, |e| e.end_time);
     let mut notes = Vec::new();
@@ -650,10 +665,42 @@ pub fn analyse(
         field_image: Some(field_file),
         diagnostic_images,
         notes,
+        failed: failed_runs,
     };
     report.write_json(&dir.join("report.json"))?;
     report.write_markdown(&dir.join("report.md"))?;
     Ok(report)
+}
+
+/// True when the run in `run_dir` stopped with `error` there: its `error.txt` (written when a
+/// simulation fails, removed when a run starts) is part of the error. A run rejected before it
+/// started leaves no `error.txt`, and whatever diagnostics its directory holds are an earlier
+/// run's.
+fn stopped_in(run_dir: &Path, error: &str) -> bool {
+    std::fs::read_to_string(run_dir.join("error.txt"))
+        .is_ok_and(|t| !t.trim().is_empty() && error.contains(t.trim()))
+}
+
+/// Split `formulations` of an earlier comparison in `dir` into the finished runs (with a
+/// `summary.json`, or without one and without an `error.txt`: analysing those names the
+/// missing file) and the runs that stopped with an error (`error.txt`, no `summary.json`).
+fn finished_and_stopped(
+    dir: &Path,
+    formulations: &[String],
+) -> (Vec<String>, Vec<(String, String)>) {
+    let mut finished = Vec::new();
+    let mut stopped = Vec::new();
+    for f in formulations {
+        let run_dir = dir.join(f);
+        let error = (!run_dir.join("summary.json").exists())
+            .then(|| std::fs::read_to_string(run_dir.join("error.txt")).ok())
+            .flatten();
+        match error {
+            Some(e) => stopped.push((f.clone(), e.trim().to_string())),
+            None => finished.push(f.clone()),
+        }
+    }
+    (finished, stopped)
 }
 
 /// The exact curve of `field` over the particles' extent at `t`, for a 1-D scene with an
@@ -700,11 +747,19 @@ pub fn compare(
             .and_then(|t| serde_json::from_str::<Report>(&t).ok())
             .and_then(|r| r.schedule.parse().ok())
             .unwrap_or(opts.schedule);
-        let report = analyse(source, &scene, &dir, &opts.formulations, &field, schedule)?;
+        let (finished, stopped) = finished_and_stopped(&dir, &opts.formulations);
+        if finished.is_empty() {
+            let (f, error) = &stopped[0];
+            return Err(CompareError::File {
+                path: dir.join(f).join("error.txt"),
+                message: format!("no formulation finished; the {f} run stopped: {error}"),
+            });
+        }
+        let report = analyse(source, &scene, &dir, &finished, &stopped, &field, schedule)?;
         return Ok(Outcome::Finished {
             dir,
             report: Box::new(report),
-            failed: Vec::new(),
+            failed: stopped,
         });
     }
     let mut runs = Vec::new();
@@ -753,14 +808,23 @@ pub fn compare(
             source,
         });
     }
-    let report = analyse(source, &scene, &dir, &finished, &field, opts.schedule)?;
+    let failed: Vec<(String, String)> = failed
+        .into_iter()
+        .map(|(f, e)| (f, e.to_string()))
+        .collect();
+    let report = analyse(
+        source,
+        &scene,
+        &dir,
+        &finished,
+        &failed,
+        &field,
+        opts.schedule,
+    )?;
     Ok(Outcome::Finished {
         dir,
         report: Box::new(report),
-        failed: failed
-            .into_iter()
-            .map(|(f, e)| (f, e.to_string()))
-            .collect(),
+        failed,
     })
 }
 

@@ -101,27 +101,7 @@ impl RunEntry {
             .filter(|(k, _)| k.starts_with("l1_"))
             .map(|(k, v)| (k.clone(), *v))
             .collect();
-        let mut diag = BTreeMap::new();
-        if let Some(d) = diagnostics {
-            let picks = sample_indices(&d.time, DIAGNOSTIC_SAMPLES);
-            for (name, col) in d.names.iter().zip(&d.columns) {
-                let Some(&last) = col.last() else { continue };
-                let sample = |i: usize| Sample {
-                    t: d.time[i],
-                    value: col[i],
-                };
-                diag.insert(
-                    name.clone(),
-                    DiagnosticEntry {
-                        last: Sample {
-                            t: d.time[col.len() - 1],
-                            value: last,
-                        },
-                        samples: picks.iter().map(|&i| sample(i)).collect(),
-                    },
-                );
-            }
-        }
+        let diag = diagnostic_entries(diagnostics);
         Self {
             formulation: summary.formulation.clone(),
             label: formulation_label(&summary.formulation),
@@ -143,6 +123,65 @@ impl RunEntry {
             l1,
             diagnostics: diag,
         }
+    }
+}
+
+/// The entries of a run's `diagnostics.csv` columns that have at least one sample.
+fn diagnostic_entries(diagnostics: Option<&Diagnostics>) -> BTreeMap<String, DiagnosticEntry> {
+    let mut diag = BTreeMap::new();
+    let Some(d) = diagnostics else {
+        return diag;
+    };
+    let picks = sample_indices(&d.time, DIAGNOSTIC_SAMPLES);
+    for (name, col) in d.names.iter().zip(&d.columns) {
+        let Some(&last) = col.last() else { continue };
+        let sample = |i: usize| Sample {
+            t: d.time[i],
+            value: col[i],
+        };
+        diag.insert(
+            name.clone(),
+            DiagnosticEntry {
+                last: Sample {
+                    t: d.time[col.len() - 1],
+                    value: last,
+                },
+                samples: picks.iter().map(|&i| sample(i)).collect(),
+            },
+        );
+    }
+    diag
+}
+
+/// A formulation whose run did not finish: left out of the runs' table and the field image,
+/// but its error and the diagnostics it wrote before it stopped are kept (a formulation that
+/// breaks down part-way is a result of the comparison, not a gap in it).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FailedRun {
+    /// `"sph"`, `"psph"` or `"fsisph"`.
+    pub formulation: String,
+    /// Panel label.
+    pub label: String,
+    /// The error (for a run that stopped: its `error.txt`).
+    pub error: String,
+    /// The `diagnostics.csv` columns it wrote before it stopped (empty if none).
+    pub diagnostics: BTreeMap<String, DiagnosticEntry>,
+}
+
+impl FailedRun {
+    /// The entry of a failed run from its error and (optional) `diagnostics.csv`.
+    pub fn new(formulation: &str, error: &str, diagnostics: Option<&Diagnostics>) -> Self {
+        Self {
+            formulation: formulation.into(),
+            label: formulation_label(formulation),
+            error: error.trim().into(),
+            diagnostics: diagnostic_entries(diagnostics),
+        }
+    }
+
+    /// The label of its curves and table rows: `"PSPH (stopped)"`.
+    pub fn curve_label(&self) -> String {
+        format!("{} (stopped)", self.label)
     }
 }
 
@@ -173,6 +212,10 @@ pub struct Report {
     pub diagnostic_images: BTreeMap<String, String>,
     /// Remarks (e.g. that no run wrote `diagnostics.csv`).
     pub notes: Vec<String>,
+    /// Formulations whose run failed, in the order requested (absent in reports written
+    /// before this field existed).
+    #[serde(default)]
+    pub failed: Vec<FailedRun>,
 }
 
 impl Report {
@@ -282,6 +325,16 @@ impl Report {
             s.push('\n');
         }
         let _ = writeln!(s, "\n{}\n", COST_DEFINITION);
+        if !self.failed.is_empty() {
+            s.push_str(
+                "## Runs that did not finish\n\nLeft out of the table and the image; their \
+                 diagnostics up to the failure are kept below.\n\n",
+            );
+            for f in &self.failed {
+                let _ = writeln!(s, "- **{}**: {}", f.label, f.error.replace('\n', " "));
+            }
+            s.push('\n');
+        }
         if let Some(img) = &self.field_image {
             let _ = writeln!(
                 s,
@@ -293,6 +346,7 @@ impl Report {
             .runs
             .iter()
             .flat_map(|r| r.diagnostics.keys())
+            .chain(self.failed.iter().flat_map(|f| f.diagnostics.keys()))
             .collect();
         names.sort();
         names.dedup();
@@ -302,8 +356,17 @@ impl Report {
         for name in names {
             let _ = writeln!(s, "### {name}\n");
             s.push_str("| formulation | final (t) | samples (t: value) |\n|---|---|---|\n");
-            for r in &self.runs {
-                if let Some(d) = r.diagnostics.get(name) {
+            let rows = self
+                .runs
+                .iter()
+                .map(|r| (r.label.clone(), &r.diagnostics))
+                .chain(
+                    self.failed
+                        .iter()
+                        .map(|f| (f.curve_label(), &f.diagnostics)),
+                );
+            for (label, diagnostics) in rows {
+                if let Some(d) = diagnostics.get(name) {
                     let samples: Vec<String> = d
                         .samples
                         .iter()
@@ -311,8 +374,7 @@ impl Report {
                         .collect();
                     let _ = writeln!(
                         s,
-                        "| {} | {:.6e} ({}) | {} |",
-                        r.label,
+                        "| {label} | {:.6e} ({}) | {} |",
                         d.last.value,
                         d.last.t,
                         samples.join(", ")
@@ -421,6 +483,7 @@ mod tests {
             field_image: Some("rho.png".into()),
             diagnostic_images: [("mix".to_string(), "mix.png".to_string())].into(),
             notes: vec![],
+            failed: vec![],
         }
     }
 
@@ -467,5 +530,41 @@ mod tests {
         );
         assert!(md.contains("`--set regions.0.n=[100]`"));
         assert!(md.contains("core_us_per_particle_step = wall_seconds × threads"));
+    }
+
+    #[test]
+    fn a_failed_run_is_listed_with_its_error_and_its_diagnostics_up_to_the_failure() {
+        let d = Diagnostics::parse("t,mix\n0,1\n0.05,0.75\n").unwrap();
+        let mut r = report();
+        r.failed.push(FailedRun::new(
+            "psph",
+            "step 9, t = 0.05: negative specific internal energy\n",
+            Some(&d),
+        ));
+        let md = r.markdown();
+        assert!(md.contains("## Runs that did not finish"), "{md}");
+        assert!(
+            md.contains("- **PSPH**: step 9, t = 0.05: negative specific internal energy\n"),
+            "{md}"
+        );
+        // Its diagnostics row follows the finished runs' rows, labelled as stopped.
+        assert!(
+            md.contains("| PSPH (stopped) | 7.500000e-1 (0.05) | 0: 1.0000e0, 0.05: 7.5000e-1 |"),
+            "{md}"
+        );
+        let sph_row = md.find("| SPH | 5.0").unwrap();
+        assert!(md.find("| PSPH (stopped)").unwrap() > sph_row);
+        // The runs' table has no PSPH row.
+        assert!(!md.contains("| PSPH | "), "{md}");
+        // JSON keeps it; a report written before the field existed still reads.
+        let text = serde_json::to_string(&r).unwrap();
+        let back: Report = serde_json::from_str(&text).unwrap();
+        assert_eq!(back.failed, r.failed);
+        let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        v.as_object_mut().unwrap().remove("failed");
+        let old: Report = serde_json::from_value(v).unwrap();
+        assert!(old.failed.is_empty());
+        // Without failures the section is absent.
+        assert!(!report().markdown().contains("did not finish"));
     }
 }

@@ -185,3 +185,112 @@ fn resume_continues_a_stopped_comparison_bitwise() {
     );
     std::fs::remove_dir_all(&base).unwrap();
 }
+
+/// A formulation that stops part-way is a result, not a gap: the report lists it with its
+/// error, keeps the diagnostics it wrote before it stopped and plots them beside the
+/// finished runs'; the rerun that failed left no stale `summary.json` for `--report-only`
+/// to mistake for a finished run.
+#[test]
+fn a_run_that_stops_is_reported_with_its_error_and_diagnostics() {
+    let blob = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenes/blob.toml");
+    let set = |extra: &[&str]| {
+        let mut o: Vec<String> = [
+            "setup.nx=64",
+            "setup.ny=16",
+            "scene.end_time=0.1",
+            "output.diagnostics_every=0.05",
+            "output.snapshot_every=1",
+            "output.formats=[]",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        o.extend(extra.iter().map(|s| s.to_string()));
+        SceneSource::read(&blob, o).unwrap()
+    };
+    let source = set(&[]);
+    let dir = std::env::temp_dir().join(format!("compare-failed-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let opts = CompareOptions {
+        threads: Some(2),
+        ..CompareOptions::new(&dir)
+    };
+    let Outcome::Finished { report, failed, .. } = compare(&source, &opts, &|_| None).unwrap()
+    else {
+        panic!("stopped");
+    };
+    assert!(failed.is_empty() && report.failed.is_empty());
+    assert!(dir.join("psph").join("summary.json").is_file());
+    // PSPH again in the same directory, now with a time-step floor it cannot meet: the run
+    // samples its diagnostics at t = 0 and stops at the first step.
+    let e = fsisph_runner::run(
+        &set(&["integrator.dt_min=1e3"]),
+        RunOptions {
+            threads: Some(1),
+            out_dir: Some(dir.join("psph")),
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    let psph = dir.join("psph");
+    assert!(psph.join("error.txt").is_file(), "{e}");
+    assert!(!psph.join("summary.json").exists() && !psph.join("final.csv").exists());
+    let Outcome::Finished { report, failed, .. } = compare(
+        &source,
+        &CompareOptions {
+            report_only: true,
+            ..CompareOptions::new(&dir)
+        },
+        &|_| None,
+    )
+    .unwrap() else {
+        panic!("report_only does not run");
+    };
+    let names: Vec<&str> = report.runs.iter().map(|r| r.formulation.as_str()).collect();
+    assert_eq!(names, ["sph", "fsisph"]);
+    assert_eq!(failed.len(), 1);
+    assert_eq!(failed[0].0, "psph");
+    assert!(failed[0].1.contains("below the minimum"), "{}", failed[0].1);
+    let f = &report.failed[0];
+    assert_eq!((f.formulation.as_str(), f.label.as_str()), ("psph", "PSPH"));
+    let cloud = &f.diagnostics["cloud_fraction"];
+    assert_eq!((cloud.last.t, cloud.last.value), (0.0, 1.0));
+    assert_eq!(report.runs[0].diagnostics["cloud_fraction"].last.t, 0.1);
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(
+        md.contains("## Runs that did not finish")
+            && md.contains("| PSPH (stopped) | 1.000000e0 (0) |"),
+        "{md}"
+    );
+    assert!(
+        dir.join(&report.diagnostic_images["cloud_fraction"])
+            .is_file()
+    );
+    // The run path gives the same entry from the runner's error (its error.txt is part of it).
+    let again = compare::analyse(
+        &source,
+        &source.parse().unwrap(),
+        &dir,
+        &["sph".into(), "fsisph".into()],
+        &[("psph".into(), e.to_string())],
+        "rho",
+        Schedule::Sequential,
+    )
+    .unwrap();
+    assert_eq!(again.failed[0].diagnostics, report.failed[0].diagnostics);
+    assert!(again.failed[0].error.contains(&report.failed[0].error));
+    // A run rejected before it started wrote nothing here: an older error.txt's diagnostics
+    // are not its own.
+    let rejected = compare::analyse(
+        &source,
+        &source.parse().unwrap(),
+        &dir,
+        &["sph".into(), "fsisph".into()],
+        &[("psph".into(), "psph: rejected up front".into())],
+        "rho",
+        Schedule::Sequential,
+    )
+    .unwrap();
+    assert!(rejected.failed[0].diagnostics.is_empty());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

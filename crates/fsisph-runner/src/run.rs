@@ -415,6 +415,21 @@ where
         path: snap_dir.clone(),
         message: e.to_string(),
     })?;
+    // These files say how a session ended: drop an earlier session's, so the directory never
+    // shows a stale verdict (a resumed run that now finishes beside an old error.txt, a rerun
+    // that now fails beside an old summary.json and final.csv).
+    for stale in ["summary.json", "error.txt", "final.csv"] {
+        let path = out.join(stale);
+        match std::fs::remove_file(&path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(RunError::Output {
+                    path,
+                    message: e.to_string(),
+                });
+            }
+            _ => {}
+        }
+    }
     let resumed = resume_from.is_some();
     let book = match resume_from {
         Some(ck) => {
