@@ -294,3 +294,43 @@ fn a_run_that_stops_is_reported_with_its_error_and_diagnostics() {
     assert!(rejected.failed[0].diagnostics.is_empty());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A formulation that rejects the scene up front (PSPH and a stiffened-gas water) is a failed
+/// run of the comparison: listed with the reason, no diagnostics, the others compared.
+#[test]
+fn a_rejected_formulation_is_listed_and_the_others_are_compared() {
+    let tube = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenes/water-air-tube.toml");
+    let source = SceneSource::read(
+        &tube,
+        vec![
+            "regions.0.n=[100]".into(),
+            "regions.1.n=[6]".into(),
+            "scene.end_time=2e-6".into(),
+        ],
+    )
+    .unwrap();
+    let dir = std::env::temp_dir().join(format!("compare-rejected-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let opts = CompareOptions {
+        threads: Some(2),
+        ..CompareOptions::new(&dir)
+    };
+    let Outcome::Finished { report, failed, .. } = compare(&source, &opts, &|_| None).unwrap()
+    else {
+        panic!("stopped");
+    };
+    let names: Vec<&str> = report.runs.iter().map(|r| r.formulation.as_str()).collect();
+    assert_eq!(names, ["sph", "fsisph"]);
+    assert_eq!(failed.len(), 1);
+    let f = &report.failed[0];
+    assert_eq!(f.formulation, "psph");
+    assert!(
+        f.error.contains("water") && f.error == failed[0].1.trim(),
+        "{}",
+        f.error
+    );
+    assert!(f.diagnostics.is_empty());
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(md.contains(&format!("- **PSPH**: {}", f.error)), "{md}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
