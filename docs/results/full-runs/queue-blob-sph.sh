@@ -5,7 +5,8 @@
 # (queue-blob-096a510.sh) have both finished, the three-way report is built with a `compare`
 # of commit f3e27fe (out/full/bin/compare-f3e27fe), the first that reports a run that stopped
 # (PSPH here) instead of refusing the comparison; --report-only runs no numerics, so this
-# binary does not splice codes. Rerun this script in a later session to continue.
+# binary does not splice codes. Then a PSPH run with the gather density sum, with the f3e27fe
+# binary from its start. Rerun this script in a later session to continue.
 #   setsid nohup docs/results/full-runs/queue-blob-sph.sh > /dev/null 2>&1 &
 #   echo 19 > /proc/<pid of compare-ffdabd3>/autogroup
 cd /work/main
@@ -21,4 +22,10 @@ while [ ! -f out/full/blob-1024/fsisph/summary.json ] && pgrep -f "compare-096a5
 if [ -f out/full/blob-1024/sph/summary.json ] && [ -f out/full/blob-1024/fsisph/summary.json ]; then
   out/full/bin/compare-f3e27fe scenes/blob.toml --out out/full/blob-1024 --schedule sequential $sets --report-only >> out/full/queue-a.log 2>&1
   echo "blob report rc=$? (1 = a formulation did not finish: PSPH) $(date)" >> out/full/queue-a.log
+fi
+# Then PSPH with the gather density sum (docs/psph.md: it kept the stripped blob particles
+# cold at 512 x 128, where the scatter sum let them heat), in its own comparison directory.
+if [ -f out/full/blob-1024/sph/summary.json ] && [ ! -f out/full/blob-1024-gather/psph/summary.json ]; then
+  nice -n 19 out/full/bin/compare-f3e27fe scenes/blob.toml --out out/full/blob-1024-gather --formulations psph --set sph.density_sum=gather $common >> out/full/queue-a.log 2>&1
+  echo "blob psph gather rc=$? $(date)" >> out/full/queue-a.log
 fi
