@@ -326,10 +326,12 @@ impl Report {
         }
         let _ = writeln!(s, "\n{}\n", COST_DEFINITION);
         if !self.failed.is_empty() {
-            s.push_str(
-                "## Runs that did not finish\n\nLeft out of the table and the image; their \
-                 diagnostics up to the failure are kept below.\n\n",
-            );
+            s.push_str("## Runs that did not finish\n\nLeft out of the table and the image");
+            s.push_str(if self.failed.iter().any(|f| !f.diagnostics.is_empty()) {
+                "; the diagnostics they wrote before they stopped are in the tables below.\n\n"
+            } else {
+                ".\n\n"
+            });
             for f in &self.failed {
                 let _ = writeln!(s, "- **{}**: {}", f.label, f.error.replace('\n', " "));
             }
@@ -543,6 +545,10 @@ mod tests {
         ));
         let md = r.markdown();
         assert!(md.contains("## Runs that did not finish"), "{md}");
+        assert!(
+            md.contains("the diagnostics they wrote before they stopped"),
+            "{md}"
+        );
         assert!(
             md.contains("- **PSPH**: step 9, t = 0.05: negative specific internal energy\n"),
             "{md}"

@@ -332,5 +332,9 @@ fn a_rejected_formulation_is_listed_and_the_others_are_compared() {
     assert!(f.diagnostics.is_empty());
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(md.contains(&format!("- **PSPH**: {}", f.error)), "{md}");
+    assert!(
+        md.contains("Left out of the table and the image.\n"),
+        "{md}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
