@@ -31,8 +31,11 @@ pub enum HydroError {
     },
     /// The specific internal energy became negative (unphysical for every built-in EOS:
     /// a gamma-law gas would have negative pressure and an imaginary sound speed).
+    /// The message also gives where the particle is and its density and smoothing length,
+    /// which is what locating the cause takes (a particle in a hole, a runaway h).
     #[error(
-        "negative specific internal energy at particle {index} (id {id}, material `{material}`): {value}"
+        "negative specific internal energy at particle {index} (id {id}, material `{material}`, \
+         x = {position:?}, rho = {rho}, h = {h}): {value}"
     )]
     NegativeEnergy {
         /// Particle index.
@@ -43,6 +46,12 @@ pub enum HydroError {
         material: String,
         /// Offending value.
         value: f64,
+        /// Position (after the failed step).
+        position: Vec<f64>,
+        /// Density (after the failed step).
+        rho: f64,
+        /// Smoothing length (after the failed step).
+        h: f64,
     },
     /// The formulation cannot handle a material (e.g. PSPH with a non-ideal EOS).
     #[error("formulation `{formulation}` cannot use material `{material}`: {reason}")]

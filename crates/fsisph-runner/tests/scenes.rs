@@ -463,3 +463,35 @@ fn the_viscous_time_step_limit_is_inactive_in_every_shipped_scene() {
     }
     assert!(checked >= 20, "{checked}");
 }
+
+/// A negative-energy stop names where the particle is, its density and h, beside its id and
+/// material, in the error and in `error.txt` (FSISPH's own-stress interface on the granite
+/// against 1 Pa gas case stops at step 3: docs/results/extremes.md).
+#[test]
+fn a_negative_energy_stop_locates_the_particle() {
+    let out = std::env::temp_dir().join(format!("scenes-neg-u-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let src = SceneSource::read(scenes_dir().join("extremes/scales.toml"), vec![]).unwrap();
+    let e = run(
+        &src,
+        RunOptions {
+            threads: Some(1),
+            out_dir: Some(out.clone()),
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    let RunError::Simulation { message, .. } = &e else {
+        panic!("{e}");
+    };
+    assert!(
+        message.contains(
+            "negative specific internal energy at particle 200 (id 200, material `gas`, x = [0.50"
+        ) && message.contains(", rho = 0.000943")
+            && message.contains(", h = 0.0101"),
+        "{message}"
+    );
+    let text = std::fs::read_to_string(out.join("error.txt")).unwrap();
+    assert_eq!(text.trim(), message.trim());
+    std::fs::remove_dir_all(&out).unwrap();
+}

@@ -1077,6 +1077,9 @@ where
                     id: p.id()[i],
                     material: material(),
                     value: p.u()[i],
+                    position: p.pos()[i].iter().copied().collect(),
+                    rho: p.rho()[i],
+                    h: p.h()[i],
                 }));
             }
             if !(p.rho()[i] > 0.0) {
