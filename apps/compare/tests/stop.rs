@@ -8,16 +8,25 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
+/// A shipped scene with `--set` overrides.
+fn shipped(file: &str, overrides: &[&str]) -> SceneSource {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenes")
+        .join(file);
+    SceneSource::read(&path, overrides.iter().map(|s| s.to_string()).collect()).unwrap()
+}
+
+/// An empty temporary directory named after the test.
+fn fresh_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("compare-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
 #[test]
 fn stopped_runs_resume_and_report_only_completes_the_comparison() {
-    let sod = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sod.toml");
-    let source = SceneSource::read(
-        &sod,
-        vec!["regions.0.n=[50]".into(), "scene.end_time=0.02".into()],
-    )
-    .unwrap();
-    let dir = std::env::temp_dir().join(format!("compare-stop-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let source = shipped("sod.toml", &["regions.0.n=[50]", "scene.end_time=0.02"]);
+    let dir = fresh_dir("stop");
     for schedule in [Schedule::Sequential, Schedule::Concurrent] {
         // The flag is already set: every run checkpoints before its first step.
         let opts = CompareOptions {
@@ -97,14 +106,8 @@ fn stopped_runs_resume_and_report_only_completes_the_comparison() {
 /// uninterrupted comparison, bitwise; a directory of another set-up is refused.
 #[test]
 fn resume_continues_a_stopped_comparison_bitwise() {
-    let sod = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenes/sod.toml");
-    let source = SceneSource::read(
-        &sod,
-        vec!["regions.0.n=[50]".into(), "scene.end_time=0.02".into()],
-    )
-    .unwrap();
-    let base = std::env::temp_dir().join(format!("compare-resume-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&base);
+    let source = shipped("sod.toml", &["regions.0.n=[50]", "scene.end_time=0.02"]);
+    let base = fresh_dir("resume");
     let (whole, parts) = (base.join("whole"), base.join("parts"));
     let Outcome::Finished { failed, .. } = compare(
         &source,
@@ -172,11 +175,7 @@ fn resume_continues_a_stopped_comparison_bitwise() {
         compare(&source, &stopped_again, &|_| None).unwrap(),
         Outcome::Stopped { .. }
     ));
-    let other = SceneSource::read(
-        &sod,
-        vec!["regions.0.n=[60]".into(), "scene.end_time=0.02".into()],
-    )
-    .unwrap();
+    let other = shipped("sod.toml", &["regions.0.n=[60]", "scene.end_time=0.02"]);
     let e = compare(&other, &resumed, &|_| None).unwrap_err();
     let msg = e.to_string();
     assert!(
@@ -192,25 +191,20 @@ fn resume_continues_a_stopped_comparison_bitwise() {
 /// to mistake for a finished run.
 #[test]
 fn a_run_that_stops_is_reported_with_its_error_and_diagnostics() {
-    let blob = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenes/blob.toml");
     let set = |extra: &[&str]| {
-        let mut o: Vec<String> = [
+        let mut o = vec![
             "setup.nx=64",
             "setup.ny=16",
             "scene.end_time=0.1",
             "output.diagnostics_every=0.05",
             "output.snapshot_every=1",
             "output.formats=[]",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-        o.extend(extra.iter().map(|s| s.to_string()));
-        SceneSource::read(&blob, o).unwrap()
+        ];
+        o.extend_from_slice(extra);
+        shipped("blob.toml", &o)
     };
     let source = set(&[]);
-    let dir = std::env::temp_dir().join(format!("compare-failed-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = fresh_dir("failed");
     let opts = CompareOptions {
         threads: Some(2),
         ..CompareOptions::new(&dir)
@@ -299,18 +293,15 @@ fn a_run_that_stops_is_reported_with_its_error_and_diagnostics() {
 /// run of the comparison: listed with the reason, no diagnostics, the others compared.
 #[test]
 fn a_rejected_formulation_is_listed_and_the_others_are_compared() {
-    let tube = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenes/water-air-tube.toml");
-    let source = SceneSource::read(
-        &tube,
-        vec![
-            "regions.0.n=[100]".into(),
-            "regions.1.n=[6]".into(),
-            "scene.end_time=2e-6".into(),
+    let source = shipped(
+        "water-air-tube.toml",
+        &[
+            "regions.0.n=[100]",
+            "regions.1.n=[6]",
+            "scene.end_time=2e-6",
         ],
-    )
-    .unwrap();
-    let dir = std::env::temp_dir().join(format!("compare-rejected-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    );
+    let dir = fresh_dir("rejected");
     let opts = CompareOptions {
         threads: Some(2),
         ..CompareOptions::new(&dir)
