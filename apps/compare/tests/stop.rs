@@ -16,6 +16,21 @@ fn shipped(file: &str, overrides: &[&str]) -> SceneSource {
     SceneSource::read(&path, overrides.iter().map(|s| s.to_string()).collect()).unwrap()
 }
 
+/// Compare on 2 threads into `dir`, expecting it to finish: the report and the failed runs.
+fn finished(
+    source: &SceneSource,
+    dir: &std::path::Path,
+) -> (compare::Report, Vec<(String, String)>) {
+    let opts = CompareOptions {
+        threads: Some(2),
+        ..CompareOptions::new(dir)
+    };
+    match compare(source, &opts, &|_| None).unwrap() {
+        Outcome::Finished { report, failed, .. } => (*report, failed),
+        _ => panic!("the comparison stopped"),
+    }
+}
+
 /// An empty temporary directory named after the test.
 fn fresh_dir(tag: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("compare-{tag}-{}", std::process::id()));
@@ -205,14 +220,7 @@ fn a_run_that_stops_is_reported_with_its_error_and_diagnostics() {
     };
     let source = set(&[]);
     let dir = fresh_dir("failed");
-    let opts = CompareOptions {
-        threads: Some(2),
-        ..CompareOptions::new(&dir)
-    };
-    let Outcome::Finished { report, failed, .. } = compare(&source, &opts, &|_| None).unwrap()
-    else {
-        panic!("stopped");
-    };
+    let (report, failed) = finished(&source, &dir);
     assert!(failed.is_empty() && report.failed.is_empty());
     assert!(dir.join("psph").join("summary.json").is_file());
     // PSPH again in the same directory, now with a time-step floor it cannot meet: the run
@@ -302,14 +310,7 @@ fn a_rejected_formulation_is_listed_and_the_others_are_compared() {
         ],
     );
     let dir = fresh_dir("rejected");
-    let opts = CompareOptions {
-        threads: Some(2),
-        ..CompareOptions::new(&dir)
-    };
-    let Outcome::Finished { report, failed, .. } = compare(&source, &opts, &|_| None).unwrap()
-    else {
-        panic!("stopped");
-    };
+    let (report, failed) = finished(&source, &dir);
     let names: Vec<&str> = report.runs.iter().map(|r| r.formulation.as_str()).collect();
     assert_eq!(names, ["sph", "fsisph"]);
     assert_eq!(failed.len(), 1);
