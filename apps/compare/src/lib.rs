@@ -570,7 +570,13 @@ pub fn analyse(
         let summary_path = run_dir.join("summary.json");
         let summary = sph_io::read_summary(&summary_path).map_err(|e| CompareError::File {
             path: summary_path.clone(),
-            message: format!("{e} (run the comparison without --report-only first)"),
+            // The path is already the error's prefix: give only the OS error once.
+            message: match e {
+                IoError::Io { source, .. } => {
+                    format!("{source} (run the comparison without --report-only first)")
+                }
+                e => format!("{e} (run the comparison without --report-only first)"),
+            },
         })?;
         if summary.formulation != *f {
             return Err(CompareError::File {

@@ -79,6 +79,8 @@ fn stopped_runs_resume_and_report_only_completes_the_comparison() {
             e.contains("summary.json") && e.contains("--report-only"),
             "{e}"
         );
+        // The path is named once, not repeated by the OS error it wraps.
+        assert_eq!(e.matches("summary.json").count(), 1, "{e}");
     }
     let opts = CompareOptions::new(&dir);
     let checkpoints: Vec<PathBuf> = opts
