@@ -160,6 +160,49 @@ impl<'a, const D: usize, K: Kernel<D>> PairGeometry<'a, D, K> {
         }
     }
 
+    /// Row i's pairs for a *symmetric* pass over the chunk of real particles `lo..hi`
+    /// (`lo <= i < hi`): `f(j, r_ij, |r_ij|², both)` for every neighbour within the pair
+    /// support, as [`Self::for_each_near`], except that a pair with both particles in the
+    /// chunk is visited once, from its lower index, with `both = true` (the caller adds j's
+    /// side as well), and skipped from the higher one. A pair with j outside the chunk (in
+    /// another chunk, or a ghost, `j >= n_real >= hi`) is visited with `both = false` from
+    /// each real particle's own chunk.
+    ///
+    /// The table is symmetric (j in row i ⇔ i in row j) and the support test is symmetric in
+    /// i and j, so every pair inside a chunk is computed exactly once. A pass over fixed
+    /// chunks that each write only their own particles, visiting rows in index order, sums
+    /// every particle's contributions in an order fixed by the table alone: the result does
+    /// not depend on the number of threads. Seen from j, r_ji = −r_ij bitwise (the minimum
+    /// image is antisymmetric), so j's side computed from i's visit has exactly the bits j's
+    /// own visit would give; only the order of each particle's sum differs from a gather.
+    #[inline(always)]
+    pub fn for_each_near_sym(
+        &self,
+        i: usize,
+        lo: usize,
+        hi: usize,
+        mut f: impl FnMut(usize, &Vector<D>, f64, bool),
+    ) {
+        debug_assert!(lo <= i && i < hi);
+        let xi = self.pos[i];
+        let hi_h = self.h[i];
+        let extent = self.kernel.extent();
+        for &j in self.neighbors.row(i) {
+            let j = j as usize;
+            let inside = j >= lo && j < hi;
+            if inside && j < i {
+                continue;
+            }
+            let r_ij = self.domain.displacement(&xi, &self.pos[j]);
+            let r2 = r_ij.norm_squared();
+            let reach = extent * hi_h.max(self.h[j]);
+            if r2 >= reach * reach || r2 == 0.0 {
+                continue;
+            }
+            f(j, &r_ij, r2, inside);
+        }
+    }
+
     /// W(0, h_i): the self contribution of a summation.
     #[inline]
     pub fn self_weight(&self, i: usize) -> f64 {
@@ -193,6 +236,14 @@ pub fn fill_inv_h(h: &[f64], out: &mut Vec<f64>) {
 pub fn par_fill<T: Send, F: Fn(usize) -> T + Sync + Send>(out: &mut [T], f: F) {
     out.par_iter_mut().enumerate().for_each(|(i, o)| *o = f(i));
 }
+
+/// Real particles per chunk of a symmetric pair pass ([`PairGeometry::for_each_near_sym`]).
+/// Fixed (never derived from the thread count), so results do not depend on it. Pairs inside
+/// a chunk are computed once and pairs across its boundary once from each side; in 2-D a
+/// Morton-ordered chunk of 1024 particles at ~50 neighbours has about a fifth of its pairs
+/// across the boundary, so a pass computes ~60 % of the pair terms a gather does, and 10⁴
+/// particles still make 10 tasks.
+pub(crate) const SYM_CHUNK: usize = 1024;
 
 /// Real particles per block of a [`PairCache`] (a fixed split, so nothing depends on the
 /// thread count).

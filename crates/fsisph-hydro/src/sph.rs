@@ -101,6 +101,9 @@ pub struct ClassicSph<const D: usize, K, Q> {
     /// The pair scalars s_ij (Δ_ij = s_ij r_ij) of the last evaluation, for the compatible
     /// energy pass; see [`PairCache`].
     cache: PairCache,
+    /// Real particles per chunk of the symmetric force and compatible passes
+    /// ([`crate::engine::SYM_CHUNK`]; smaller in tests, to put many pairs across chunks).
+    chunk: usize,
 }
 
 /// Per-particle factors the pair loops read, computed once per pass instead of once per pair:
@@ -171,24 +174,31 @@ struct PairInputs<'a, const D: usize> {
     grad_v: &'a [Tensor<D>],
 }
 
-/// Everything one pair contributes, seen from i.
+/// What one side k of a pair (i, j) contributes to its own sums.
+#[derive(Clone, Copy)]
+struct Side {
+    /// ∇W_k = g_k r_kl (the kernel gradient with h_k, seen from k).
+    g: f64,
+    /// P_k/(Ω_k ρ_k²) + ½Π_k.
+    coef: f64,
+    /// Viscous pressure Q_k = Π_k ρ_k² (time-step vote).
+    q: f64,
+    /// W(|r_ij|, h_k).
+    w: f64,
+    /// w'(q_k).
+    dwdq: f64,
+}
+
+/// Everything one pair contributes, to both sides.
 struct PairTerms<const D: usize> {
     /// Δ_ij = s r_ij with Δ_ij = (P_i/(Ω_i ρ_i²) + ½Π_i) ∇W_i + (P_j/(Ω_j ρ_j²) + ½Π_j) ∇W_j
     /// (spec §3.1). Seen from j, s is bitwise the same and r_ij changes sign, so Δ_ji = −Δ_ij.
     s: f64,
-    /// ∇W_i = g_i r_ij.
-    g_i: f64,
-    /// P_i/(Ω_i ρ_i²) + ½Π_i.
-    coef_i: f64,
     /// v_i − v_j.
     v_ij: Vector<D>,
-    /// Viscous pressure of i, Q_i = Π_i ρ_i² (time-step vote).
-    q_i: f64,
-    /// W(|r_ij|, h_i), W(|r_ij|, h_j).
-    w_i: f64,
-    w_j: f64,
-    /// w'(q_i).
-    dwdq_i: f64,
+    /// i's side and j's side. `pair_terms(j, i)` would give them swapped, with the same bits.
+    i: Side,
+    j: Side,
 }
 
 /// Kernel factors of one side k of a pair: (w(q_k)/h_k^D, w'(q_k), g_k) with q_k = r/h_k and
@@ -222,8 +232,8 @@ fn take_front<'a, T>(s: &mut &'a mut [T], n: usize) -> &'a mut [T] {
     a
 }
 
-/// Split the outputs into blocks of [`BLOCK`] particles.
-fn out_blocks<const D: usize>(out: &mut Derivatives<D>) -> Vec<OutBlock<'_, D>> {
+/// Split the outputs into blocks of `block` particles.
+fn out_blocks<const D: usize>(out: &mut Derivatives<D>, block: usize) -> Vec<OutBlock<'_, D>> {
     let n = out.len();
     let mut dvdt = &mut out.dvdt[..];
     let mut dudt = &mut out.dudt[..];
@@ -233,10 +243,10 @@ fn out_blocks<const D: usize>(out: &mut Derivatives<D>) -> Vec<OutBlock<'_, D>> 
     let mut h_ideal = &mut out.h_ideal[..];
     let mut max_q = &mut out.max_q[..];
     let mut max_vij = &mut out.max_vij[..];
-    let mut blocks = Vec::with_capacity(n.div_ceil(BLOCK));
+    let mut blocks = Vec::with_capacity(n.div_ceil(block));
     let mut start = 0;
     while start < n {
-        let len = BLOCK.min(n - start);
+        let len = block.min(n - start);
         blocks.push(OutBlock {
             dvdt: take_front(&mut dvdt, len),
             dudt: take_front(&mut dudt, len),
@@ -273,6 +283,7 @@ where
             scratch: Fields::default(),
             scratch_is_eval: false,
             cache: PairCache::default(),
+            chunk: crate::engine::SYM_CHUNK,
         }
     }
 
@@ -303,8 +314,9 @@ where
         PairGeometry::of(sys, &self.kernel)
     }
 
-    /// The pair term of (i, j) seen from i (spec §3.1). Written so that seen from j every
-    /// symmetric quantity (s, the kernel factors, the viscosity) has the same bits.
+    /// The pair term of (i, j), both sides (spec §3.1). Written so that `pair_terms(j, i)`
+    /// gives every symmetric quantity (s, the kernel factors, the viscosity) with the same
+    /// bits and the two sides swapped.
     #[inline(always)]
     fn pair_terms(
         &self,
@@ -317,20 +329,28 @@ where
         let r = r2.sqrt();
         let inv_r = 1.0 / r;
         let (w_i, dwdq_i, g_i) = kernel_side::<D, K>(&self.kernel, r, inv_r, f.inv_h[i]);
-        let (w_j, _, g_j) = kernel_side::<D, K>(&self.kernel, r, inv_r, f.inv_h[j]);
+        let (w_j, dwdq_j, g_j) = kernel_side::<D, K>(&self.kernel, r, inv_r, f.inv_h[j]);
         let v_ij = f.vel[i] - f.vel[j];
         let visc = self.viscosity(f, i, j, r_ij, &v_ij);
         let coef_i = f.p_coef[i] + 0.5 * visc.pi_i;
         let coef_j = f.p_coef[j] + 0.5 * visc.pi_j;
         PairTerms {
             s: g_i * coef_i + g_j * coef_j,
-            g_i,
-            coef_i,
             v_ij,
-            q_i: visc.pi_i * f.rho[i] * f.rho[i],
-            w_i,
-            w_j,
-            dwdq_i,
+            i: Side {
+                g: g_i,
+                coef: coef_i,
+                q: visc.pi_i * f.rho[i] * f.rho[i],
+                w: w_i,
+                dwdq: dwdq_i,
+            },
+            j: Side {
+                g: g_j,
+                coef: coef_j,
+                q: visc.pi_j * f.rho[j] * f.rho[j],
+                w: w_j,
+                dwdq: dwdq_j,
+            },
         }
     }
 
@@ -401,8 +421,9 @@ where
         );
     }
 
-    /// The compatible du/dt of the real particles in `block` (particles `i0..i0 + out.len()`),
-    /// with the pair scalars `s(i, j, r_ij, r²)`.
+    /// The compatible du/dt of the real particles of one chunk (particles `i0..i0 +
+    /// out.len()`), with the pair scalars `s(i, j, r_ij, r²)` asked for in the evaluation's
+    /// visiting order ([`PairGeometry::for_each_near_sym`]).
     #[inline(always)]
     fn compatible_block(
         geo: &PairGeometry<'_, D, K>,
@@ -413,18 +434,25 @@ where
         out: &mut [f64],
         mut s: impl FnMut(usize, usize, &Vector<D>, f64) -> f64,
     ) {
-        for (k, o) in out.iter_mut().enumerate() {
-            let i = i0 + k;
-            let mut du = 0.0;
-            for_each_near(geo, i, |j, r_ij, r2| {
-                // A_ij = −m_j Δ_ij = −m_j s_ij r_ij: the acceleration of i due to j. The
-                // pair's work on i is (v_j^½ − v_i^½)·A_ij; j's view of the same pair gives
-                // m_i/m_j times it, so the shares w and 1 − w conserve m_i du_ij in total.
-                let a_ij = r_ij * (-mass[j] * s(i, j, r_ij, r2));
-                let du_ij = (v_half[j] - v_half[i]).dot(&a_ij);
-                du += owen_weight(dudt0[i], dudt0[j], du_ij) * du_ij;
+        out.fill(0.0);
+        let end = i0 + out.len();
+        // A_ij = −m_j Δ_ij = −m_j s_ij r_ij: the acceleration of i due to j. The pair's work
+        // on i is (v_j^½ − v_i^½)·A_ij; j's view of the same pair gives m_i/m_j times it, so
+        // the shares w and 1 − w conserve m_i du_ij in total. One expression for both sides
+        // (r_ji = −r_ij bitwise), so a pair visited once gives j the bits of j's own visit.
+        let side = |me: usize, ot: usize, r: &Vector<D>, s: f64| {
+            let a = r * (-mass[ot] * s);
+            let du = (v_half[ot] - v_half[me]).dot(&a);
+            owen_weight(dudt0[me], dudt0[ot], du) * du
+        };
+        for i in i0..end {
+            geo.for_each_near_sym(i, i0, end, |j, r_ij, r2, both| {
+                let s = s(i, j, r_ij, r2);
+                out[i - i0] += side(i, j, r_ij, s);
+                if both {
+                    out[j - i0] += side(j, i, &-r_ij, s);
+                }
             });
-            *o = du;
         }
     }
 }
@@ -630,12 +658,21 @@ where
         let use_cache = self.config.pair_cache;
         let mut cache = std::mem::take(&mut self.cache);
         if use_cache {
-            cache.blocks.resize_with(n_real.div_ceil(BLOCK), Vec::new);
+            cache
+                .blocks
+                .resize_with(n_real.div_ceil(self.chunk), Vec::new);
         } else {
             cache.blocks = Vec::new();
         }
         let mut no_pairs: Vec<Vec<f64>> = Vec::new();
-        no_pairs.resize_with(if use_cache { 0 } else { n_real.div_ceil(BLOCK) }, Vec::new);
+        no_pairs.resize_with(
+            if use_cache {
+                0
+            } else {
+                n_real.div_ceil(self.chunk)
+            },
+            Vec::new,
+        );
         let pair_store = if use_cache {
             &mut cache.blocks
         } else {
@@ -666,48 +703,70 @@ where
             xsph: Vector::<D>::zeros(),
             xsph_w: 0.0,
         };
-        out_blocks(out)
+        // One side's sums, seen from `me` with neighbour `ot` (r = r_me − r_ot, v = v_me −
+        // v_ot): the same expression serves i and j, so a pair visited once gives j exactly
+        // the bits j's own visit would (engine::PairGeometry::for_each_near_sym).
+        let add = |acc: &mut Acc<D>,
+                   me: usize,
+                   ot: usize,
+                   r: &Vector<D>,
+                   v: &Vector<D>,
+                   s: f64,
+                   t: &Side,
+                   w_ot: f64| {
+            let m_ot = mass[ot];
+            acc.dv -= r * (m_ot * s);
+            // du_i = Σ m_j (P_i/(Ω_i ρ_i²) + ½Π_i) v_ij·∇W_i (spec §3.1).
+            acc.du += m_ot * t.coef * (t.g * v.dot(r));
+            // Linearly corrected gradient pieces: A = −Σ m_j v_ij ⊗ ∇W_i,
+            // M = −Σ m_j r_ij ⊗ ∇W_i (spec §3.1, continuity).
+            let mg = m_ot * t.g;
+            acc.a -= (v * r.transpose()) * mg;
+            acc.m -= (r * r.transpose()) * mg;
+            if t.w > 0.0 {
+                acc.n_nb += 1;
+            }
+            // Ideal-h moment, f_ij = 1 within a material, volume ratio across (§5.3).
+            let fm = if mat[me] == mat[ot] {
+                1.0
+            } else {
+                m_ot * rho[me] / (mass[me] * rho[ot])
+            };
+            acc.moment += fm * t.dwdq.abs();
+            acc.max_q = acc.max_q.max(t.q);
+            acc.max_vij = acc.max_vij.max(v.norm_squared());
+            if xsph != 0.0 {
+                let w = 0.5 * (mass[me] / rho[me] * t.w + m_ot / rho[ot] * w_ot);
+                acc.xsph += v * w;
+                acc.xsph_w += w;
+            }
+        };
+        let chunk = self.chunk;
+        // Accumulators for one chunk at a time per rayon job (not one per particle).
+        out_blocks(out, chunk)
             .into_par_iter()
             .zip(pair_store.par_iter_mut())
             .enumerate()
-            .for_each(|(b, (o, pairs))| {
+            .for_each_init(Vec::<Acc<D>>::new, |acc, (b, (o, pairs))| {
                 pairs.clear();
-                for k in 0..o.dvdt.len() {
-                    let i = b * BLOCK + k;
-                    let mut acc = zero;
-                    for_each_near(&geo, i, |j, r_ij, r2| {
+                let (lo, len) = (b * chunk, o.dvdt.len());
+                acc.clear();
+                acc.resize(len, zero);
+                for i in lo..lo + len {
+                    geo.for_each_near_sym(i, lo, lo + len, |j, r_ij, r2, both| {
                         let t = this.pair_terms(&f, i, j, r_ij, r2);
-                        // The compatible pass reuses exactly this s (see PairCache).
+                        // The compatible pass reuses exactly this s, in this order.
                         if use_cache {
                             pairs.push(t.s);
                         }
-                        let mj = mass[j];
-                        acc.dv -= r_ij * (mj * t.s);
-                        // du_i = Σ m_j (P_i/(Ω_i ρ_i²) + ½Π_i) v_ij·∇W_i (spec §3.1).
-                        acc.du += mj * t.coef_i * (t.g_i * t.v_ij.dot(r_ij));
-                        // Linearly corrected gradient pieces: A = −Σ m_j v_ij ⊗ ∇W_i,
-                        // M = −Σ m_j r_ij ⊗ ∇W_i (spec §3.1, continuity).
-                        let mg = mj * t.g_i;
-                        acc.a -= (t.v_ij * r_ij.transpose()) * mg;
-                        acc.m -= (r_ij * r_ij.transpose()) * mg;
-                        if t.w_i > 0.0 {
-                            acc.n_nb += 1;
-                        }
-                        // Ideal-h moment, f_ij = 1 within a material, volume ratio across (§5.3).
-                        let fm = if mat[i] == mat[j] {
-                            1.0
-                        } else {
-                            mj * rho[i] / (mass[i] * rho[j])
-                        };
-                        acc.moment += fm * t.dwdq_i.abs();
-                        acc.max_q = acc.max_q.max(t.q_i);
-                        acc.max_vij = acc.max_vij.max(t.v_ij.norm_squared());
-                        if xsph != 0.0 {
-                            let w = 0.5 * (mass[i] / rho[i] * t.w_i + mj / rho[j] * t.w_j);
-                            acc.xsph += t.v_ij * w;
-                            acc.xsph_w += w;
+                        add(&mut acc[i - lo], i, j, r_ij, &t.v_ij, t.s, &t.i, t.j.w);
+                        if both {
+                            add(&mut acc[j - lo], j, i, &-r_ij, &-t.v_ij, t.s, &t.j, t.i.w);
                         }
                     });
+                }
+                for (k, acc) in acc.iter().enumerate() {
+                    let i = lo + k;
                     o.dvdt[k] = acc.dv;
                     o.dudt[k] = acc.du;
                     let corrected =
@@ -773,7 +832,7 @@ where
         let mass = sys.particles.mass();
         let n_real = sys.n_real;
         let cached = self.cache.shape == Some((sys.particles.len(), n_real))
-            && self.cache.blocks.len() == n_real.div_ceil(BLOCK);
+            && self.cache.blocks.len() == n_real.div_ceil(self.chunk);
         // Without the cache (after a restore, or after particles were added or removed)
         // the pair scalars are recomputed with the evaluation's own function from the same
         // state, which gives the same bits.
@@ -798,10 +857,10 @@ where
             Some(local.as_ref().unwrap_or(&self.scratch))
         };
         out[..n_real]
-            .par_chunks_mut(BLOCK)
+            .par_chunks_mut(self.chunk)
             .enumerate()
             .for_each(|(b, chunk)| {
-                let i0 = b * BLOCK;
+                let i0 = b * self.chunk;
                 let slow = |chunk: &mut [f64], fields: &Fields| {
                     let f = self.inputs(sys, thermo, fields);
                     Self::compatible_block(&geo, mass, v_half, dudt0, i0, chunk, |i, j, r, r2| {
@@ -1027,4 +1086,211 @@ pub fn particle_dt_vote<const D: usize>(
         vote(ell / d.max_vij[i], "pair velocity");
     }
     best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::SYM_CHUNK;
+    use crate::formulation::GhostMap;
+    use crate::material::{Material, Materials};
+    use crate::viscosity::{AnyViscosity, LimitedMonaghanGingold, MonaghanGingold};
+    use sph_core::{MaterialId, ParticleInit, Particles};
+    use sph_eos::GammaLawGas;
+    use sph_kernels::KernelKind;
+    use sph_neighbors::{CellList, Domain, NeighborSearch};
+    use std::sync::Arc;
+
+    /// A 2-D scene with every path of the pair loops on: a jittered lattice periodic in x
+    /// above a reflecting wall at y = 0 (mirror ghosts), h varying by 2.5× across the box and a
+    /// few particles with 2.5× that, two materials (y > 0.5 is denser), a shearing and
+    /// converging velocity field (the viscosity, its limiter and the Balsara switch act).
+    fn scene() -> (Particles<2>, usize, GhostMap, Materials, Domain<2>) {
+        let mut materials = Materials::new();
+        let gas = || Material::fluid(Arc::new(GammaLawGas::new(5.0 / 3.0).unwrap()));
+        materials.add("light", gas()).unwrap();
+        materials.add("dense", gas()).unwrap();
+        let n = 40;
+        let dx = 1.0 / n as f64;
+        let mut p = Particles::<2>::new();
+        let mut seed = 12345u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for k in 0..n * n {
+            let (a, b) = (k % n, k / n);
+            let x = (a as f64 + 0.5 + 0.3 * rnd()) * dx;
+            let y = (b as f64 + 0.5 + 0.3 * rnd()) * dx;
+            let dense = y > 0.5;
+            let rho = if dense { 2.0 } else { 1.0 } * (1.0 + 0.1 * rnd());
+            let h = 1.3 * dx * (1.0 + 1.5 * x) * if k % 97 == 0 { 2.5 } else { 1.0 };
+            p.push(ParticleInit {
+                pos: Vector::<2>::new(x, y),
+                vel: Vector::<2>::new(0.5 * (y - 0.5) + 0.2 * rnd(), -0.3 * x + 0.2 * rnd()),
+                mass: rho * dx * dx,
+                rho,
+                u: 1.5 * (1.0 + 0.2 * rnd()) / rho,
+                h,
+                material: MaterialId(dense as u16),
+            });
+        }
+        let n_real = p.len();
+        // Mirror ghosts below the wall y = 0 of every particle within two of its h.
+        let mut ghosts = GhostMap::default();
+        for i in 0..n_real {
+            let (x, y) = (p.pos()[i], p.vel()[i]);
+            if x.y < 2.0 * p.h()[i] {
+                p.push(ParticleInit {
+                    pos: Vector::<2>::new(x.x, -x.y),
+                    vel: Vector::<2>::new(y.x, -y.y),
+                    mass: p.mass()[i],
+                    rho: p.rho()[i],
+                    u: p.u()[i],
+                    h: p.h()[i],
+                    material: p.material()[i],
+                });
+                ghosts.owner.push(i as u32);
+                ghosts.flip.push(0b10);
+            }
+        }
+        let domain = Domain::new(
+            Vector::<2>::new(0.0, -1.0),
+            Vector::<2>::new(1.0, 2.0),
+            [true, false],
+        );
+        (p, n_real, ghosts, materials, domain)
+    }
+
+    /// Everything the two pair passes produce for chunk size `chunk`: the second
+    /// evaluation's outputs (the first one supplies the lagged velocity gradient of the
+    /// limiter and the Balsara switch) and the compatible du/dt after it.
+    fn passes(chunk: usize, cache: bool) -> (Derivatives<2>, Vec<f64>) {
+        let (p, n_real, ghosts, materials, domain) = scene();
+        let kernel = KernelKind::WendlandC4;
+        let radii: Vec<f64> = p
+            .h()
+            .iter()
+            .map(|h| Kernel::<2>::extent(&kernel) * h)
+            .collect();
+        let mut nl = CellList::default().build(p.pos(), &radii, &domain).unwrap();
+        nl.sort_rows();
+        let sys = HydroSystem {
+            particles: &p,
+            n_real,
+            ghosts: &ghosts,
+            neighbors: &nl,
+            domain: &domain,
+            materials: &materials,
+        };
+        let visc =
+            AnyViscosity::Limited(LimitedMonaghanGingold::new(MonaghanGingold::default(), 2.0));
+        let config = SphConfig {
+            xsph: 0.5,
+            pair_cache: cache,
+            ..SphConfig::default()
+        };
+        let mut f = ClassicSph::new(kernel, visc, config);
+        f.chunk = chunk;
+        let mut rho = p.rho().to_vec();
+        f.pre_step(&sys, &mut rho).unwrap();
+        let mut thermo = Thermo::default();
+        f.update_aux(&sys, &mut thermo).unwrap();
+        let mut out = Derivatives::zeros(n_real);
+        f.evaluate(&sys, &thermo, &mut out).unwrap();
+        f.evaluate(&sys, &thermo, &mut out).unwrap();
+        let v_half: Vec<Vector<2>> = (0..p.len())
+            .map(|k| p.vel()[k] + out.dvdt[k.min(n_real - 1)] * 1e-3)
+            .collect();
+        // du/dt of every particle, the ghosts' copied from their owners (what the
+        // integrator hands over).
+        let mut dudt0 = out.dudt.clone();
+        dudt0.resize(p.len(), 0.0);
+        ghosts.copy_scalar(n_real, &mut dudt0);
+        let mut du = vec![0.0; n_real];
+        f.compatible_dudt(&sys, &thermo, &v_half, &dudt0, &mut du);
+        (out, du)
+    }
+
+    /// Largest |a − b| over a field, relative to the field's largest |a|.
+    fn rel_diff(a: impl Iterator<Item = f64> + Clone, b: impl Iterator<Item = f64>) -> f64 {
+        let scale = a.clone().fold(0.0_f64, |m, x| m.max(x.abs())).max(1e-300);
+        a.zip(b).fold(0.0_f64, |m, (x, y)| m.max((x - y).abs())) / scale
+    }
+
+    /// With chunks of one particle every pair is visited from both ends, one side each: the
+    /// gather loop every formulation started from. Larger chunks visit pairs inside a chunk
+    /// once and give j its side from i's visit. Both must give the same derivatives and the
+    /// same compatible du/dt, up to the order of each particle's sum: 1e-12 of each field's
+    /// largest value (the sums have ~60 terms of round-off 1e-16 each, and in a near-lattice
+    /// the forces cancel to ~1e-3 of their terms). A pair missed, counted twice or given the
+    /// wrong sign on j's side would be off by ~1e-2.
+    #[test]
+    fn symmetric_passes_equal_the_gather() {
+        let (gather, du_gather) = passes(1, false);
+        for (chunk, cache) in [
+            (7, false),
+            (100, true),
+            (SYM_CHUNK, false),
+            (SYM_CHUNK, true),
+        ] {
+            let (sym, du_sym) = passes(chunk, cache);
+            let checks = [
+                (
+                    "dv/dt",
+                    rel_diff(
+                        gather.dvdt.iter().flat_map(|v| v.iter().copied()),
+                        sym.dvdt.iter().flat_map(|v| v.iter().copied()),
+                    ),
+                ),
+                (
+                    "du/dt",
+                    rel_diff(gather.dudt.iter().copied(), sym.dudt.iter().copied()),
+                ),
+                (
+                    "grad v",
+                    rel_diff(
+                        gather.grad_v.iter().flat_map(|v| v.iter().copied()),
+                        sym.grad_v.iter().flat_map(|v| v.iter().copied()),
+                    ),
+                ),
+                (
+                    "drho/dt",
+                    rel_diff(gather.drhodt.iter().copied(), sym.drhodt.iter().copied()),
+                ),
+                (
+                    "h ideal",
+                    rel_diff(gather.h_ideal.iter().copied(), sym.h_ideal.iter().copied()),
+                ),
+                (
+                    "dx/dt",
+                    rel_diff(
+                        gather.dxdt.iter().flat_map(|v| v.iter().copied()),
+                        sym.dxdt.iter().flat_map(|v| v.iter().copied()),
+                    ),
+                ),
+                (
+                    "compatible du/dt",
+                    rel_diff(du_gather.iter().copied(), du_sym.iter().copied()),
+                ),
+            ];
+            for (what, d) in checks {
+                assert!(
+                    d < 1e-12,
+                    "chunk {chunk}, cache {cache}: {what} differs by {d:e}"
+                );
+            }
+            // A maximum does not depend on the order, but the viscous pressure does on the
+            // first evaluation's velocity gradient (the limiter's lagged input), whose sums
+            // round differently: equal to round-off, not bitwise. |v_ij| reads no sum.
+            let dq = rel_diff(gather.max_q.iter().copied(), sym.max_q.iter().copied());
+            assert!(dq < 1e-12, "chunk {chunk}: max Q differs by {dq:e}");
+            assert_eq!(gather.max_vij, sym.max_vij, "chunk {chunk}");
+        }
+        // The scene really exercises the viscosity and the compatible split.
+        assert!(gather.max_q.iter().any(|&q| q > 0.0));
+        assert!(du_gather.iter().any(|&d| d != 0.0));
+    }
 }

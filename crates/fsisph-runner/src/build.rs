@@ -420,6 +420,19 @@ where
     };
     let mut particles = particles;
     edit(&mut particles);
+    // Space-filling-curve order (issue 3): neighbours then sit close in memory, and the
+    // symmetric pair passes (fsisph-hydro's engine) find most pairs inside one chunk of
+    // consecutive particles, where each is computed once. A lattice in row order would put
+    // nearly every pair across a chunk boundary. Particles keep their ids; positions a
+    // Morton key cannot place (outside a periodic box, non-finite) are left in their order
+    // for `Simulation::new` to reject with its own diagnostic.
+    if let Ok(perm) = sph_neighbors::morton_order(particles.pos(), &domain) {
+        particles.reorder(&perm).map_err(|e| RunError::Setup {
+            file: file.to_string(),
+            key: "particles".into(),
+            message: e.to_string(),
+        })?;
+    }
     // Stress fields exist only when a material is solid (spec §6): a fluid scene allocates
     // none and runs no strength code.
     if materials.iter().any(|(_, _, m)| m.is_solid()) {

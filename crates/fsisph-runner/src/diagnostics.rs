@@ -63,7 +63,8 @@ impl ProblemDiagnostics {
                     blob: setup.materials[1],
                     rho_blob: blob.first()?.rho,
                     u_ext: setup.u[k],
-                    initial_mass: blob.iter().map(|p| p.mass).sum(),
+                    // Summed as the fraction's numerator is, independent of the order.
+                    initial_mass: an::order_free_sum(blob.iter().map(|p| p.mass)),
                 }
             }
             SetupSpec::ShockWaterColumn(w) => Self::WaterColumn {

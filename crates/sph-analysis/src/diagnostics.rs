@@ -117,7 +117,8 @@ pub fn rt_fronts(pos: &[Vector<2>], heavy: &[bool]) -> Result<(f64, f64), Analys
 }
 
 /// Cloud mass fraction of the blob test (validation.md §6.2): the mass of blob particles with
-/// ρ > `rho_frac` ρ_blob and u < `u_frac` u_ext, over `initial_mass`.
+/// ρ > `rho_frac` ρ_blob and u < `u_frac` u_ext (summed by [`order_free_sum`]), over
+/// `initial_mass`.
 #[allow(clippy::too_many_arguments)]
 pub fn cloud_mass_fraction(
     mass: &[f64],
@@ -136,11 +137,22 @@ pub fn cloud_mass_fraction(
     if rho.len() != n || u.len() != n || is_blob.len() != n {
         return Err(bad("particles", n as f64, "equal-length fields"));
     }
-    let kept: f64 = (0..n)
-        .filter(|&i| is_blob[i] && rho[i] > rho_frac * rho_blob && u[i] < u_frac * u_ext)
-        .map(|i| mass[i])
-        .sum();
+    let kept = order_free_sum(
+        (0..n)
+            .filter(|&i| is_blob[i] && rho[i] > rho_frac * rho_blob && u[i] < u_frac * u_ext)
+            .map(|i| mass[i]),
+    );
     Ok(kept / initial_mass)
+}
+
+/// The sum of `values` in ascending order, so that it depends on the multiset of values only,
+/// not on the order they come in (the particles' memory order changes when a simulation
+/// reorders them). With `initial_mass` summed the same way, a blob that keeps every particle
+/// has a cloud fraction of exactly 1.
+pub fn order_free_sum(values: impl Iterator<Item = f64>) -> f64 {
+    let mut v: Vec<f64> = values.collect();
+    v.sort_unstable_by(f64::total_cmp);
+    v.iter().sum()
 }
 
 /// Mass-weighted centroid and bounding box of the selected particles (the water column):
@@ -386,5 +398,18 @@ mod tests {
     fn vertical_energy() {
         let e = vertical_kinetic_energy(&[2.0], &[Vector::<2>::new(5.0, 3.0)]);
         assert_eq!(e, 9.0);
+    }
+
+    #[test]
+    fn order_free_sum_ignores_the_order() {
+        // Values whose naive sums differ with the order (0.1 + 0.2 + 0.3 ≠ 0.3 + 0.2 + 0.1).
+        let a = [0.1, 0.2, 0.3, 1e-17, 7.0, 1e16, -1e16];
+        let mut b = a;
+        b.reverse();
+        assert_ne!(a.iter().sum::<f64>(), b.iter().sum::<f64>());
+        assert_eq!(
+            order_free_sum(a.iter().copied()).to_bits(),
+            order_free_sum(b.iter().copied()).to_bits()
+        );
     }
 }

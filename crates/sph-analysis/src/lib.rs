@@ -85,7 +85,7 @@ pub mod sedov;
 pub use conservation::{AngularMomentum, ConservationDrift, ConservationReport, ordered_sum};
 pub use diagnostics::{
     centroid_and_extent, cloud_mass_fraction, enclosed_count, exponential_growth_rate,
-    front_pressure, interface_mode_amplitude, kh_mode_amplitude, rt_fronts,
+    front_pressure, interface_mode_amplitude, kh_mode_amplitude, order_free_sum, rt_fronts,
     vertical_kinetic_energy,
 };
 pub use error::AnalysisError;
