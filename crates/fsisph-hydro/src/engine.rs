@@ -31,12 +31,39 @@ pub struct Pair<const D: usize> {
     pub w_j: f64,
     /// w'(q_i) (dimensionless, q_i = r/h_i), for the smoothing-length moment.
     pub dwdq_i: f64,
+    /// w'(q_j).
+    pub dwdq_j: f64,
     /// q_i = r/h_i.
     pub q_i: f64,
+    /// q_j = r/h_j.
+    pub q_j: f64,
     /// ∇_i W(|r_ij|, h_i).
     pub grad_i: Vector<D>,
     /// ∇_i W(|r_ij|, h_j).
     pub grad_j: Vector<D>,
+}
+
+impl<const D: usize> Pair<D> {
+    /// The same pair seen from j (`i` is the particle this pair was seen from): exactly the
+    /// bits j's own visit computes, since r_ji = −r_ij bitwise and each side's kernel values
+    /// depend on (r, 1/r, 1/h) only.
+    #[inline(always)]
+    pub fn seen_from_j(&self, i: usize) -> Self {
+        Self {
+            j: i,
+            r_ij: -self.r_ij,
+            r: self.r,
+            inv_r: self.inv_r,
+            w_i: self.w_j,
+            w_j: self.w_i,
+            dwdq_i: self.dwdq_j,
+            dwdq_j: self.dwdq_i,
+            q_i: self.q_j,
+            q_j: self.q_i,
+            grad_i: -self.grad_j,
+            grad_j: -self.grad_i,
+        }
+    }
 }
 
 /// What a pair loop reads: positions, smoothing lengths, the neighbour table, the domain and
@@ -103,40 +130,56 @@ impl<'a, const D: usize, K: Kernel<D>> PairGeometry<'a, D, K> {
     /// skipped.
     #[inline]
     pub fn for_each_pair(&self, i: usize, mut f: impl FnMut(&Pair<D>)) {
-        let xi = self.pos[i];
-        let hi = self.h[i];
+        self.pairs::<false>(i, 0, 0, |p, _| f(p));
+    }
+
+    /// [`Self::for_each_pair`] for a symmetric pass over the chunk `lo..hi`: the pairs of
+    /// [`Self::for_each_near_sym`] (one visit for a pair inside the chunk, `both = true`),
+    /// with the kernel values of both sides.
+    #[inline]
+    pub fn for_each_pair_sym(&self, i: usize, lo: usize, hi: usize, f: impl FnMut(&Pair<D>, bool)) {
+        self.pairs::<true>(i, lo, hi, f);
+    }
+
+    /// The loop of [`Self::for_each_pair`] (`SYM` false: no chunk, every pair one-sided, the
+    /// chunk test compiled out) and of [`Self::for_each_pair_sym`] (`SYM` true).
+    #[inline(always)]
+    fn pairs<const SYM: bool>(
+        &self,
+        i: usize,
+        lo: usize,
+        hi: usize,
+        mut f: impl FnMut(&Pair<D>, bool),
+    ) {
         let inv_hi = self.inv_h_of(i);
-        let extent = self.kernel.extent();
-        for &j in self.neighbors.row(i) {
-            let j = j as usize;
-            let hj = self.h[j];
-            let r_ij = self.domain.displacement(&xi, &self.pos[j]);
-            let r2 = r_ij.norm_squared();
-            let reach = extent * hi.max(hj);
-            if r2 >= reach * reach || r2 == 0.0 {
-                continue;
-            }
+        self.near::<SYM>(i, lo, hi, |j, r_ij, r2, both| {
             let r = r2.sqrt();
             let inv_r = 1.0 / r;
             // Each side's kernel values are a function of (r, 1/r, 1/h_k) only, computed with
             // one expression for h_i and h_j, so that seen from j, `grad_j` is bitwise
             // −`grad_i` seen from i (and `w_j` bitwise `w_i`): pair terms are then exactly
             // antisymmetric.
+            let inv_hj = self.inv_h_of(j);
             let (w_i, dwdq_i, gi) = kernel_side::<D, K>(self.kernel, r, inv_r, inv_hi);
-            let (w_j, _, gj) = kernel_side::<D, K>(self.kernel, r, inv_r, self.inv_h_of(j));
-            f(&Pair {
-                j,
-                r_ij,
-                r,
-                inv_r,
-                w_i,
-                w_j,
-                dwdq_i,
-                q_i: r * inv_hi,
-                grad_i: r_ij * gi,
-                grad_j: r_ij * gj,
-            });
-        }
+            let (w_j, dwdq_j, gj) = kernel_side::<D, K>(self.kernel, r, inv_r, inv_hj);
+            f(
+                &Pair {
+                    j,
+                    r_ij: *r_ij,
+                    r,
+                    inv_r,
+                    w_i,
+                    w_j,
+                    dwdq_i,
+                    dwdq_j,
+                    q_i: r * inv_hi,
+                    q_j: r * inv_hj,
+                    grad_i: r_ij * gi,
+                    grad_j: r_ij * gj,
+                },
+                both,
+            );
+        });
     }
 
     /// Visit the neighbours j of i within the pair support with (j, r_ij, |r_ij|²), in row
@@ -145,19 +188,7 @@ impl<'a, const D: usize, K: Kernel<D>> PairGeometry<'a, D, K> {
     /// order (what the pair caches of the compatible-energy passes rely on).
     #[inline(always)]
     pub fn for_each_near(&self, i: usize, mut f: impl FnMut(usize, &Vector<D>, f64)) {
-        let xi = self.pos[i];
-        let hi = self.h[i];
-        let extent = self.kernel.extent();
-        for &j in self.neighbors.row(i) {
-            let j = j as usize;
-            let r_ij = self.domain.displacement(&xi, &self.pos[j]);
-            let r2 = r_ij.norm_squared();
-            let reach = extent * hi.max(self.h[j]);
-            if r2 >= reach * reach || r2 == 0.0 {
-                continue;
-            }
-            f(j, &r_ij, r2);
-        }
+        self.near::<false>(i, 0, 0, |j, r_ij, r2, _| f(j, r_ij, r2));
     }
 
     /// Row i's pairs for a *symmetric* pass over the chunk of real particles `lo..hi`
@@ -181,15 +212,27 @@ impl<'a, const D: usize, K: Kernel<D>> PairGeometry<'a, D, K> {
         i: usize,
         lo: usize,
         hi: usize,
-        mut f: impl FnMut(usize, &Vector<D>, f64, bool),
+        f: impl FnMut(usize, &Vector<D>, f64, bool),
     ) {
         debug_assert!(lo <= i && i < hi);
+        self.near::<true>(i, lo, hi, f);
+    }
+
+    /// The loop of [`Self::for_each_near`] (`SYM` false) and [`Self::for_each_near_sym`].
+    #[inline(always)]
+    fn near<const SYM: bool>(
+        &self,
+        i: usize,
+        lo: usize,
+        hi: usize,
+        mut f: impl FnMut(usize, &Vector<D>, f64, bool),
+    ) {
         let xi = self.pos[i];
         let hi_h = self.h[i];
         let extent = self.kernel.extent();
         for &j in self.neighbors.row(i) {
             let j = j as usize;
-            let inside = j >= lo && j < hi;
+            let inside = SYM && j >= lo && j < hi;
             if inside && j < i {
                 continue;
             }
@@ -257,9 +300,14 @@ pub(crate) const CACHE_BLOCK: usize = 128;
 /// with the very functions that filled it, so the result has the same bits either way.
 #[derive(Debug, Default)]
 pub(crate) struct PairCache {
-    /// (all particles, real particles) at the evaluation; `None` when empty.
-    shape: Option<(usize, usize)>,
+    /// (all particles, real particles, particles per block) at the evaluation; `None` when
+    /// empty. The block size tells a gather evaluation's cache ([`CACHE_BLOCK`]) from a
+    /// symmetric one's ([`SYM_CHUNK`], whose blocks hold each inside pair once).
+    shape: Option<(usize, usize, usize)>,
     blocks: Vec<Vec<f64>>,
+    /// Real particles per chunk of the symmetric passes; 0 means [`SYM_CHUNK`] (tests set
+    /// other sizes, 1 turning a symmetric pass into a gather).
+    pub(crate) chunk: usize,
     /// Blocks of compatible passes that had to recompute (no valid cache), since creation.
     recomputed: std::sync::atomic::AtomicUsize,
 }
@@ -269,6 +317,7 @@ impl Clone for PairCache {
         Self {
             shape: self.shape,
             blocks: self.blocks.clone(),
+            chunk: self.chunk,
             recomputed: std::sync::atomic::AtomicUsize::new(self.recomputed_blocks()),
         }
     }
@@ -292,6 +341,7 @@ impl PairCache {
             + self.blocks.capacity() * std::mem::size_of::<Vec<f64>>()
     }
 
+    #[cfg(test)]
     /// `body(i, cache)` for every real particle `0..n_real` in order, collected; with
     /// `enabled` each call gets its block's buffer to append its pairs' values to (and the
     /// cache is then valid for `(n, n_real)`), else `None` and the cache is freed.
@@ -354,7 +404,7 @@ impl PairCache {
             lo = hi;
         }
         if enabled {
-            self.shape = Some((n, n_real));
+            self.shape = Some((n, n_real, CACHE_BLOCK));
         }
     }
 
@@ -371,8 +421,8 @@ impl PairCache {
         pieces: impl Fn(usize, &Pair<D>, &mut Vec<f64>) + Sync,
         term: impl Fn(usize, usize, &[f64]) -> f64 + Sync,
     ) {
-        let valid =
-            self.shape == Some((n, n_real)) && self.blocks.len() == n_real.div_ceil(CACHE_BLOCK);
+        let valid = self.shape == Some((n, n_real, CACHE_BLOCK))
+            && self.blocks.len() == n_real.div_ceil(CACHE_BLOCK);
         let slow = |i0: usize, chunk: &mut [f64]| {
             self.recomputed
                 .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
@@ -418,6 +468,223 @@ impl PairCache {
                     slow(i0, chunk);
                 }
             });
+    }
+
+    /// Real particles per chunk of the symmetric passes.
+    fn sym_chunk(&self) -> usize {
+        if self.chunk == 0 {
+            SYM_CHUNK
+        } else {
+            self.chunk
+        }
+    }
+
+    /// A *symmetric* evaluation over chunks of [`SYM_CHUNK`] real particles
+    /// ([`PairGeometry::for_each_pair_sym`]): `visit(i, pair, acc_i, acc_j, cache)` for every
+    /// pair within support, with `acc_j = Some(..)` when j is in i's chunk (the pair is then
+    /// visited only from its lower index, and the visit adds j's side too, from
+    /// [`Pair::seen_from_j`]). With `enabled` each visit gets its chunk's buffer to append the
+    /// pair's values to, in visiting order, for [`PairCache::compatible_sym`]. Returns the
+    /// accumulators of the real particles, started from `zero`. Chunks write only their own
+    /// particles and visit rows in index order, so nothing depends on the thread count.
+    pub fn evaluate_sym<const D: usize, K: Kernel<D>, A: Clone + Send + Sync>(
+        &mut self,
+        geo: &PairGeometry<'_, D, K>,
+        enabled: bool,
+        (n, n_real): (usize, usize),
+        zero: A,
+        visit: impl Fn(usize, &Pair<D>, &mut A, Option<&mut A>, Option<&mut Vec<f64>>) + Sync,
+    ) -> Vec<A> {
+        let chunk = self.sym_chunk();
+        let mut accs = vec![zero; n_real];
+        let run = |b: usize, acc: &mut [A], mut cache: Option<&mut Vec<f64>>| {
+            if let Some(c) = cache.as_deref_mut() {
+                c.clear();
+            }
+            let lo = b * chunk;
+            let hi = lo + acc.len();
+            for i in lo..hi {
+                geo.for_each_pair_sym(i, lo, hi, |p, both| {
+                    if both {
+                        // j > i inside the chunk: two disjoint accumulators.
+                        let (a, b) = acc.split_at_mut(p.j - lo);
+                        visit(i, p, &mut a[i - lo], Some(&mut b[0]), cache.as_deref_mut());
+                    } else {
+                        visit(i, p, &mut acc[i - lo], None, cache.as_deref_mut());
+                    }
+                });
+            }
+        };
+        if enabled {
+            self.blocks.resize_with(n_real.div_ceil(chunk), Vec::new);
+            accs.par_chunks_mut(chunk)
+                .zip(self.blocks.par_iter_mut())
+                .enumerate()
+                .for_each(|(b, (acc, c))| run(b, acc, Some(c)));
+            self.shape = Some((n, n_real, chunk));
+        } else {
+            self.blocks = Vec::new();
+            self.shape = None;
+            accs.par_chunks_mut(chunk)
+                .enumerate()
+                .for_each(|(b, acc)| run(b, acc, None));
+        }
+        accs
+    }
+
+    /// The compatible pass after [`PairCache::evaluate_sym`]: `out[i] = Σ_j term(i, j, values,
+    /// false)` over i's pairs within support, where a pair inside a chunk is visited once and
+    /// also gives `out[j] += term(j, i, values, true)` (`values` are always the ones of the
+    /// visit from i, so `term` turns them to j's view when its last argument is true). Reads
+    /// the cached values where valid, else recomputes them pair by pair with `pieces(i, p,
+    /// buf)` (the same values the evaluation cached), so the result has the same bits either
+    /// way. `shape` = (all particles, real particles) now.
+    pub fn compatible_sym<const D: usize, K: Kernel<D>>(
+        &self,
+        geo: &PairGeometry<'_, D, K>,
+        (n, n_real): (usize, usize),
+        stride: usize,
+        out: &mut [f64],
+        pieces: impl Fn(usize, &Pair<D>, &mut Vec<f64>) + Sync,
+        term: impl Fn(usize, usize, &[f64], bool) -> f64 + Sync,
+    ) {
+        let chunk = self.sym_chunk();
+        let valid =
+            self.shape == Some((n, n_real, chunk)) && self.blocks.len() == n_real.div_ceil(chunk);
+        let slow = |lo: usize, chunk: &mut [f64]| {
+            self.recomputed
+                .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            chunk.fill(0.0);
+            let hi = lo + chunk.len();
+            let mut buf = Vec::with_capacity(stride);
+            for i in lo..hi {
+                geo.for_each_pair_sym(i, lo, hi, |p, both| {
+                    buf.clear();
+                    pieces(i, p, &mut buf);
+                    chunk[i - lo] += term(i, p.j, &buf, false);
+                    if both {
+                        chunk[p.j - lo] += term(p.j, i, &buf, true);
+                    }
+                });
+            }
+        };
+        out[..n_real]
+            .par_chunks_mut(chunk)
+            .enumerate()
+            .for_each(|(b, chunk)| {
+                let lo = b * self.sym_chunk();
+                if !valid {
+                    slow(lo, chunk);
+                    return;
+                }
+                let pairs = &self.blocks[b];
+                let hi = lo + chunk.len();
+                let mut at = 0;
+                let mut ok = true;
+                chunk.fill(0.0);
+                for i in lo..hi {
+                    geo.for_each_near_sym(i, lo, hi, |j, _, _, both| {
+                        match pairs.get(at..at + stride) {
+                            Some(e) => {
+                                chunk[i - lo] += term(i, j, e, false);
+                                if both {
+                                    chunk[j - lo] += term(j, i, e, true);
+                                }
+                            }
+                            None => ok = false,
+                        }
+                        at += stride;
+                    });
+                }
+                if !ok || at != pairs.len() {
+                    // The pairs within support changed since the evaluation (a broken
+                    // contract): recompute rather than use mismatched values.
+                    slow(lo, chunk);
+                }
+            });
+    }
+}
+
+/// The scene the symmetric-pass tests of every formulation share.
+#[cfg(test)]
+pub(crate) mod test_scene {
+    use crate::formulation::GhostMap;
+    use crate::material::{Material, Materials};
+    use sph_core::{MaterialId, ParticleInit, Particles, Vector};
+    use sph_eos::GammaLawGas;
+    use sph_neighbors::Domain;
+    use std::sync::Arc;
+
+    /// A 2-D scene with every path of the pair loops on: a jittered lattice periodic in x
+    /// above a reflecting wall at y = 0 (mirror ghosts), h varying by 2.5× across the box and a
+    /// few particles with 2.5× that, two materials (y > 0.5 is denser), a shearing and
+    /// converging velocity field (the viscosity, its limiter and the Balsara switch act).
+    pub(crate) fn scene() -> (Particles<2>, usize, GhostMap, Materials, Domain<2>) {
+        let mut materials = Materials::new();
+        let gas = || Material::fluid(Arc::new(GammaLawGas::new(5.0 / 3.0).unwrap()));
+        materials.add("light", gas()).unwrap();
+        materials.add("dense", gas()).unwrap();
+        let n = 40;
+        let dx = 1.0 / n as f64;
+        let mut p = Particles::<2>::new();
+        let mut seed = 12345u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for k in 0..n * n {
+            let (a, b) = (k % n, k / n);
+            let x = (a as f64 + 0.5 + 0.3 * rnd()) * dx;
+            let y = (b as f64 + 0.5 + 0.3 * rnd()) * dx;
+            let dense = y > 0.5;
+            let rho = if dense { 2.0 } else { 1.0 } * (1.0 + 0.1 * rnd());
+            let h = 1.3 * dx * (1.0 + 1.5 * x) * if k % 97 == 0 { 2.5 } else { 1.0 };
+            p.push(ParticleInit {
+                pos: Vector::<2>::new(x, y),
+                vel: Vector::<2>::new(0.5 * (y - 0.5) + 0.2 * rnd(), -0.3 * x + 0.2 * rnd()),
+                mass: rho * dx * dx,
+                rho,
+                u: 1.5 * (1.0 + 0.2 * rnd()) / rho,
+                h,
+                material: MaterialId(dense as u16),
+            });
+        }
+        let n_real = p.len();
+        // Mirror ghosts below the wall y = 0 of every particle within two of its h.
+        let mut ghosts = GhostMap::default();
+        for i in 0..n_real {
+            let (x, y) = (p.pos()[i], p.vel()[i]);
+            if x.y < 2.0 * p.h()[i] {
+                p.push(ParticleInit {
+                    pos: Vector::<2>::new(x.x, -x.y),
+                    vel: Vector::<2>::new(y.x, -y.y),
+                    mass: p.mass()[i],
+                    rho: p.rho()[i],
+                    u: p.u()[i],
+                    h: p.h()[i],
+                    material: p.material()[i],
+                });
+                ghosts.owner.push(i as u32);
+                ghosts.flip.push(0b10);
+            }
+        }
+        let domain = Domain::new(
+            Vector::<2>::new(0.0, -1.0),
+            Vector::<2>::new(1.0, 2.0),
+            [true, false],
+        );
+        (p, n_real, ghosts, materials, domain)
+    }
+
+    /// Largest |a − b| over a field, relative to the field's largest |a|.
+    pub(crate) fn rel_diff(
+        a: impl Iterator<Item = f64> + Clone,
+        b: impl Iterator<Item = f64>,
+    ) -> f64 {
+        let scale = a.clone().fold(0.0_f64, |m, x| m.max(x.abs())).max(1e-300);
+        a.zip(b).fold(0.0_f64, |m, (x, y)| m.max((x - y).abs())) / scale
     }
 }
 

@@ -77,8 +77,12 @@ struct Terms<const D: usize> {
     delta: Vector<D>,
     /// i's energy coefficient: (γ_i−1)(γ_j−1)u_i u_j f_ij/P̄_i + ½Π_i.
     coef_i: f64,
+    /// j's: the bits `terms` gives as `coef_i` seen from j.
+    coef_j: f64,
     v_ij: Vector<D>,
+    /// Viscous pressures Π_k ρ_k² of i and j (time-step vote).
     q_i: f64,
+    q_j: f64,
 }
 
 impl<const D: usize, K: Kernel<D>, Q: ArtificialViscosity<D>> Psph<D, K, Q>
@@ -151,7 +155,9 @@ where
     }
 
     /// Δ_ij = (γ_i−1)(γ_j−1)u_i u_j [f_ij ∇W_i/P̄_i + f_ji ∇W_j/P̄_j] + ½Π_i∇W_i + ½Π_j∇W_j
-    /// (spec §3.2), written so that Δ seen from j is exactly −Δ seen from i.
+    /// (spec §3.2), written so that Δ seen from j is exactly −Δ seen from i, and j's
+    /// coefficients are the bits j's own view gives (every product of i and j factors
+    /// commutes).
     #[inline(always)]
     fn terms(&self, sys: &HydroSystem<'_, D>, thermo: &Thermo, i: usize, p: &Pair<D>) -> Terms<D> {
         let part = sys.particles;
@@ -184,8 +190,10 @@ where
         Terms {
             delta: p.grad_i * coef_i + p.grad_j * coef_j,
             coef_i,
+            coef_j,
             v_ij,
             q_i: visc.pi_i * rho[i] * rho[i],
+            q_j: visc.pi_j * rho[j] * rho[j],
         }
     }
 }
@@ -354,43 +362,51 @@ where
         let mat = sys.particles.material();
         let mut cache = std::mem::take(&mut self.cache);
         let this = &*self;
-        let body = |i: usize, mut cache: Option<&mut Vec<f64>>| {
-            let mut dv = Vector::<D>::zeros();
-            let mut du = 0.0;
-            let mut kin = KinAcc::<D>::default();
-            geo.for_each_pair(i, |p| {
+        // One side's sums, seen from `me` (`p` seen from `me`, Δ and v_ij too): one
+        // expression for both sides of a pair, so a pair visited once gives j exactly the
+        // bits of j's own visit.
+        type Acc<const D: usize> = (Vector<D>, f64, KinAcc<D>);
+        let side = |acc: &mut Acc<D>,
+                    me: usize,
+                    p: &Pair<D>,
+                    delta: &Vector<D>,
+                    coef: f64,
+                    v: &Vector<D>,
+                    q: f64| {
+            let m_ot = mass[p.j];
+            acc.0 -= delta * m_ot;
+            acc.1 += m_ot * coef * v.dot(&p.grad_i);
+            // PSPH's volume element is (γ−1) m u / P̄ (the pressure-energy form), not
+            // m/ρ with the smeared summation density: use it for the ideal-h weighting of
+            // other-material neighbours (only those: three divisions saved per pair within
+            // a material).
+            let ratio = if mat[p.j] != mat[me] {
+                let vr = this.volume(sys, p.j) / this.volume(sys, me);
+                (vr.is_finite() && vr > 0.0).then_some(vr)
+            } else {
+                None
+            };
+            acc.2
+                .add_weighted(sys, me, p, m_ot, v, q, v.norm_squared(), ratio);
+        };
+        let zero: Acc<D> = (Vector::<D>::zeros(), 0.0, KinAcc::<D>::default());
+        let accs = cache.evaluate_sym(
+            &geo,
+            this.config.pair_cache,
+            (sys.particles.len(), n_real),
+            zero,
+            |i, p, acc_i, acc_j, cache| {
                 let t = this.terms(sys, thermo, i, p);
-                if let Some(c) = cache.as_deref_mut() {
+                if let Some(c) = cache {
                     c.extend_from_slice(t.delta.as_slice());
                 }
-                dv -= t.delta * mass[p.j];
-                du += mass[p.j] * t.coef_i * t.v_ij.dot(&p.grad_i);
-                // PSPH's volume element is (γ−1) m u / P̄ (the pressure-energy form), not
-                // m/ρ with the smeared summation density: use it for the ideal-h
-                // weighting of other-material neighbours.
-                // Only other-material neighbours use it: three divisions saved per pair
-                // within a material.
-                let ratio = if mat[p.j] != mat[i] {
-                    let vr = this.volume(sys, p.j) / this.volume(sys, i);
-                    (vr.is_finite() && vr > 0.0).then_some(vr)
-                } else {
-                    None
-                };
-                kin.add_weighted(
-                    sys,
-                    i,
-                    p,
-                    mass[p.j],
-                    &t.v_ij,
-                    t.q_i,
-                    t.v_ij.norm_squared(),
-                    ratio,
-                );
-            });
-            (dv, du, kin)
-        };
-        let accs: Vec<(Vector<D>, f64, KinAcc<D>)> =
-            cache.evaluate(this.config.pair_cache, sys.particles.len(), n_real, body);
+                side(acc_i, i, p, &t.delta, t.coef_i, &t.v_ij, t.q_i);
+                if let Some(acc_j) = acc_j {
+                    let pj = p.seen_from_j(i);
+                    side(acc_j, p.j, &pj, &-t.delta, t.coef_j, &-t.v_ij, t.q_j);
+                }
+            },
+        );
         self.cache = cache;
         for (i, (dv, du, _)) in accs.iter().enumerate() {
             out.dvdt[i] = *dv;
@@ -422,16 +438,18 @@ where
         let mass = sys.particles.mass();
         // Same split as classic SPH: the pair's work (v_j^½ − v_i^½)·A_ij with
         // A_ij = −m_j Δ_ij, shared by Owen weights (spec §3.1). Cached per pair: Δ_ij.
-        self.cache.compatible(
+        self.cache.compatible_sym(
             &geo,
             (sys.particles.len(), sys.n_real),
             D,
             out,
             |i, p, buf| buf.extend_from_slice(self.terms(sys, thermo, i, p).delta.as_slice()),
-            |i, j, e| {
+            |me, ot, e, from_j| {
+                // The values are Δ seen from the visiting particle; Δ_ji = −Δ_ij bitwise.
                 let delta = Vector::<D>::from_column_slice(e);
-                let du_ij = (v_half[j] - v_half[i]).dot(&(delta * (-mass[j])));
-                owen_weight(dudt0[i], dudt0[j], du_ij) * du_ij
+                let delta = if from_j { -delta } else { delta };
+                let du = (v_half[ot] - v_half[me]).dot(&(delta * (-mass[ot])));
+                owen_weight(dudt0[me], dudt0[ot], du) * du
             },
         );
     }
@@ -487,5 +505,93 @@ where
         cfl: f64,
     ) -> DtVote {
         dt_vote_all(sys, thermo, derivs, &self.limits, cfl)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::test_scene::{rel_diff, scene};
+    use crate::viscosity::{AnyViscosity, LimitedMonaghanGingold, MonaghanGingold};
+    use sph_kernels::KernelKind;
+    use sph_neighbors::{CellList, NeighborSearch};
+
+    /// The second evaluation's outputs and the compatible du/dt after it, for chunk size
+    /// `chunk` of the symmetric passes (as classic SPH's test).
+    fn passes(chunk: usize, cache: bool) -> (Derivatives<2>, Vec<f64>) {
+        let (p, n_real, ghosts, materials, domain) = scene();
+        let kernel = KernelKind::WendlandC4;
+        let radii: Vec<f64> = p
+            .h()
+            .iter()
+            .map(|h| Kernel::<2>::extent(&kernel) * h)
+            .collect();
+        let mut nl = CellList::default().build(p.pos(), &radii, &domain).unwrap();
+        nl.sort_rows();
+        let sys = HydroSystem {
+            particles: &p,
+            n_real,
+            ghosts: &ghosts,
+            neighbors: &nl,
+            domain: &domain,
+            materials: &materials,
+        };
+        let visc =
+            AnyViscosity::Limited(LimitedMonaghanGingold::new(MonaghanGingold::default(), 2.0));
+        let config = PsphConfig {
+            pair_cache: cache,
+            ..PsphConfig::default()
+        };
+        let mut f = Psph::new(kernel, visc, config);
+        f.cache.chunk = chunk;
+        let mut rho = p.rho().to_vec();
+        f.pre_step(&sys, &mut rho).unwrap();
+        let mut thermo = Thermo::default();
+        f.update_aux(&sys, &mut thermo).unwrap();
+        let mut out = Derivatives::zeros(n_real);
+        f.evaluate(&sys, &thermo, &mut out).unwrap();
+        f.evaluate(&sys, &thermo, &mut out).unwrap();
+        let v_half: Vec<Vector<2>> = (0..p.len())
+            .map(|k| p.vel()[k] + out.dvdt[k.min(n_real - 1)] * 1e-3)
+            .collect();
+        let mut dudt0 = out.dudt.clone();
+        dudt0.resize(p.len(), 0.0);
+        ghosts.copy_scalar(n_real, &mut dudt0);
+        let mut du = vec![0.0; n_real];
+        f.compatible_dudt(&sys, &thermo, &v_half, &dudt0, &mut du);
+        (out, du)
+    }
+
+    /// Chunks of one particle make the symmetric passes a gather; larger chunks compute a
+    /// pair inside a chunk once and give j its side from i's visit. Equal up to the order of
+    /// each particle's sum: 1e-12 of each field's largest value (as classic SPH's test; a
+    /// pair missed or j's side wrong is off by ~1e-2).
+    #[test]
+    fn symmetric_passes_equal_the_gather() {
+        let (gather, du_gather) = passes(1, false);
+        for (chunk, cache) in [(7, false), (100, true), (0, false), (0, true)] {
+            let (sym, du_sym) = passes(chunk, cache);
+            let flat =
+                |v: &[Vector<2>]| v.iter().flat_map(|x| x.iter().copied()).collect::<Vec<_>>();
+            let flat_t =
+                |v: &[Tensor<2>]| v.iter().flat_map(|x| x.iter().copied()).collect::<Vec<_>>();
+            let checks = [
+                ("dv/dt", flat(&gather.dvdt), flat(&sym.dvdt)),
+                ("du/dt", gather.dudt.clone(), sym.dudt.clone()),
+                ("grad v", flat_t(&gather.grad_v), flat_t(&sym.grad_v)),
+                ("h ideal", gather.h_ideal.clone(), sym.h_ideal.clone()),
+                ("max Q", gather.max_q.clone(), sym.max_q.clone()),
+                ("compatible du/dt", du_gather.clone(), du_sym.clone()),
+            ];
+            for (what, a, b) in checks {
+                let d = rel_diff(a.iter().copied(), b.iter().copied());
+                assert!(
+                    d < 1e-12,
+                    "chunk {chunk}, cache {cache}: {what} differs by {d:e}"
+                );
+            }
+        }
+        assert!(gather.max_q.iter().any(|&q| q > 0.0));
+        assert!(du_gather.iter().any(|&d| d != 0.0));
     }
 }

@@ -1092,77 +1092,10 @@ pub fn particle_dt_vote<const D: usize>(
 mod tests {
     use super::*;
     use crate::engine::SYM_CHUNK;
-    use crate::formulation::GhostMap;
-    use crate::material::{Material, Materials};
+    use crate::engine::test_scene::{rel_diff, scene};
     use crate::viscosity::{AnyViscosity, LimitedMonaghanGingold, MonaghanGingold};
-    use sph_core::{MaterialId, ParticleInit, Particles};
-    use sph_eos::GammaLawGas;
     use sph_kernels::KernelKind;
-    use sph_neighbors::{CellList, Domain, NeighborSearch};
-    use std::sync::Arc;
-
-    /// A 2-D scene with every path of the pair loops on: a jittered lattice periodic in x
-    /// above a reflecting wall at y = 0 (mirror ghosts), h varying by 2.5× across the box and a
-    /// few particles with 2.5× that, two materials (y > 0.5 is denser), a shearing and
-    /// converging velocity field (the viscosity, its limiter and the Balsara switch act).
-    fn scene() -> (Particles<2>, usize, GhostMap, Materials, Domain<2>) {
-        let mut materials = Materials::new();
-        let gas = || Material::fluid(Arc::new(GammaLawGas::new(5.0 / 3.0).unwrap()));
-        materials.add("light", gas()).unwrap();
-        materials.add("dense", gas()).unwrap();
-        let n = 40;
-        let dx = 1.0 / n as f64;
-        let mut p = Particles::<2>::new();
-        let mut seed = 12345u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
-        for k in 0..n * n {
-            let (a, b) = (k % n, k / n);
-            let x = (a as f64 + 0.5 + 0.3 * rnd()) * dx;
-            let y = (b as f64 + 0.5 + 0.3 * rnd()) * dx;
-            let dense = y > 0.5;
-            let rho = if dense { 2.0 } else { 1.0 } * (1.0 + 0.1 * rnd());
-            let h = 1.3 * dx * (1.0 + 1.5 * x) * if k % 97 == 0 { 2.5 } else { 1.0 };
-            p.push(ParticleInit {
-                pos: Vector::<2>::new(x, y),
-                vel: Vector::<2>::new(0.5 * (y - 0.5) + 0.2 * rnd(), -0.3 * x + 0.2 * rnd()),
-                mass: rho * dx * dx,
-                rho,
-                u: 1.5 * (1.0 + 0.2 * rnd()) / rho,
-                h,
-                material: MaterialId(dense as u16),
-            });
-        }
-        let n_real = p.len();
-        // Mirror ghosts below the wall y = 0 of every particle within two of its h.
-        let mut ghosts = GhostMap::default();
-        for i in 0..n_real {
-            let (x, y) = (p.pos()[i], p.vel()[i]);
-            if x.y < 2.0 * p.h()[i] {
-                p.push(ParticleInit {
-                    pos: Vector::<2>::new(x.x, -x.y),
-                    vel: Vector::<2>::new(y.x, -y.y),
-                    mass: p.mass()[i],
-                    rho: p.rho()[i],
-                    u: p.u()[i],
-                    h: p.h()[i],
-                    material: p.material()[i],
-                });
-                ghosts.owner.push(i as u32);
-                ghosts.flip.push(0b10);
-            }
-        }
-        let domain = Domain::new(
-            Vector::<2>::new(0.0, -1.0),
-            Vector::<2>::new(1.0, 2.0),
-            [true, false],
-        );
-        (p, n_real, ghosts, materials, domain)
-    }
+    use sph_neighbors::{CellList, NeighborSearch};
 
     /// Everything the two pair passes produce for chunk size `chunk`: the second
     /// evaluation's outputs (the first one supplies the lagged velocity gradient of the
@@ -1212,12 +1145,6 @@ mod tests {
         let mut du = vec![0.0; n_real];
         f.compatible_dudt(&sys, &thermo, &v_half, &dudt0, &mut du);
         (out, du)
-    }
-
-    /// Largest |a − b| over a field, relative to the field's largest |a|.
-    fn rel_diff(a: impl Iterator<Item = f64> + Clone, b: impl Iterator<Item = f64>) -> f64 {
-        let scale = a.clone().fold(0.0_f64, |m, x| m.max(x.abs())).max(1e-300);
-        a.zip(b).fold(0.0_f64, |m, (x, y)| m.max((x - y).abs())) / scale
     }
 
     /// With chunks of one particle every pair is visited from both ends, one side each: the

@@ -207,6 +207,7 @@ fn psph_scene(cache: bool, kind: IntegratorKind) -> Sim<2> {
 
 #[test]
 fn psph_pair_cache_changes_no_bit_and_restarts_bitwise() {
-    // 256 particles × ≥ 20 pairs × 16 B.
-    check("psph", psph_scene, 256 * 20 * 16);
+    // 256 particles × ≥ 20 pairs × 16 B, halved: PSPH's symmetric passes cache a pair inside
+    // a chunk (all 256 particles here) once.
+    check("psph", psph_scene, 256 * 20 * 16 / 2);
 }
