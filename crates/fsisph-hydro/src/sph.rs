@@ -446,13 +446,17 @@ where
             owen_weight(dudt0[me], dudt0[ot], du) * du
         };
         for i in i0..end {
+            // i's own row sums in a register, added once to what earlier rows gave it (a
+            // running total in memory would put a store-to-load dependency on every pair).
+            let mut du_i = 0.0;
             geo.for_each_near_sym(i, i0, end, |j, r_ij, r2, both| {
                 let s = s(i, j, r_ij, r2);
-                out[i - i0] += side(i, j, r_ij, s);
+                du_i += side(i, j, r_ij, s);
                 if both {
                     out[j - i0] += side(j, i, &-r_ij, s);
                 }
             });
+            out[i - i0] += du_i;
         }
     }
 }

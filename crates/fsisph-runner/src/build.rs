@@ -420,13 +420,21 @@ where
     };
     let mut particles = particles;
     edit(&mut particles);
-    // Space-filling-curve order (issue 3): neighbours then sit close in memory, and the
-    // symmetric pair passes (fsisph-hydro's engine) find most pairs inside one chunk of
-    // consecutive particles, where each is computed once. A lattice in row order would put
-    // nearly every pair across a chunk boundary. Particles keep their ids; positions a
-    // Morton key cannot place (outside a periodic box, non-finite) are left in their order
-    // for `Simulation::new` to reject with its own diagnostic.
-    if let Ok(perm) = sph_neighbors::morton_order(particles.pos(), &domain) {
+    // Space-filling-curve order (issue 3), tiled: tiles of ~1024 cells of the mean spacing
+    // (32² in 2-D, 8³ in 3-D) in Z order, row order inside a tile. A chunk of consecutive
+    // particles is then compact, so the symmetric pair passes (fsisph-hydro's engine) find
+    // most of its pairs inside it and compute each once, while each neighbour row keeps long
+    // runs of consecutive indices (plain Z order made a gather pass 15 % slower; measured in
+    // docs/performance.md). Particles keep their ids; positions a key cannot place (outside a
+    // periodic box, non-finite) are left in their order for `Simulation::new` to reject with
+    // its own diagnostic.
+    let tile_bits = match D {
+        1 => 10,
+        2 => 5,
+        _ => 3,
+    };
+    let order = sph_neighbors::tiled_morton_order(particles.pos(), &domain, tile_bits);
+    if let Ok(perm) = order {
         particles.reorder(&perm).map_err(|e| RunError::Setup {
             file: file.to_string(),
             key: "particles".into(),

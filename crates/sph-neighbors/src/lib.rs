@@ -19,7 +19,9 @@
 //! * [`KdTree`]: kiddo 6 `ImmutableKdTree` gather queries plus a transpose; for strongly
 //!   varying h, and as an oracle for the cell list.
 //! * [`morton_order`]: Z-order permutation of the particle arrays (a gather permutation for
-//!   `sph_core::Particles::reorder`), so that pair loops walk memory in order.
+//!   `sph_core::Particles::reorder`), so that pair loops walk memory in order;
+//!   [`tiled_morton_order`]: Z order of tiles of cells, row order inside a tile (what
+//!   simulations use: compact blocks of consecutive particles, long index runs per row).
 //! * [`VerletList`]: skin mode, rebuilding only when 2·max|Δx| + max ΔR exceeds the skin.
 //! * Bad input (NaN/inf positions, R ≤ 0, particles outside a periodic box, R ≥ L/2 on a
 //!   periodic axis) returns a [`NeighborError`] naming the particle, axis and allowed range.
@@ -85,7 +87,7 @@ pub use domain::{Domain, MinImage};
 pub use error::NeighborError;
 pub use kdtree::KdTree;
 pub use list::{FillStrategy, NeighborList};
-pub use morton::{morton_keys, morton_order, permute};
+pub use morton::{morton_keys, morton_order, permute, tiled_morton_order};
 pub use verlet::VerletList;
 
 use sph_core::{Dim, Dimension, Vector};

@@ -123,6 +123,101 @@ where
     Ok(perm)
 }
 
+/// A *tiled* Morton permutation: the particles are binned on a grid of cells of the mean
+/// spacing ((volume / N)^(1/D) over the box, or the particles' bounding box along open axes),
+/// the grid is cut into tiles of `2^tile_bits` cells per axis, the tiles are taken in Morton
+/// order and the cells inside a tile in row order (axis 0 fastest). A gather permutation
+/// like [`morton_order`], stable, independent of the thread count.
+///
+/// Why not plain Z order: on a lattice, row order keeps each neighbour row in a few long runs
+/// of consecutive indices, which the hardware prefetcher streams; Z order splits it into many
+/// short runs (measured: a gather pair loop 15 % slower in 2-D). Tiles give both: a block of
+/// consecutive particles is spatially compact (what chunked symmetric pair passes need), and
+/// inside it neighbours sit in row runs.
+///
+/// ```
+/// use sph_core::Vector;
+/// use sph_neighbors::{Domain, tiled_morton_order};
+///
+/// // A 4 × 4 lattice, tiles of 2 × 2 cells: the first four particles are the lower-left tile,
+/// // in row order.
+/// let pos: Vec<Vector<2>> = (0..16)
+///     .map(|k| Vector::<2>::new((k % 4) as f64 + 0.5, (k / 4) as f64 + 0.5))
+///     .collect();
+/// let domain = Domain::periodic(Vector::<2>::zeros(), Vector::<2>::new(4.0, 4.0));
+/// let perm = tiled_morton_order(&pos, &domain, 1).unwrap();
+/// assert_eq!(&perm[..4], &[0, 1, 4, 5]);
+/// assert_eq!(&perm[4..8], &[2, 3, 6, 7]);
+/// ```
+pub fn tiled_morton_order<const D: usize>(
+    pos: &[Vector<D>],
+    domain: &Domain<D>,
+    tile_bits: u32,
+) -> Result<Vec<usize>, NeighborError>
+where
+    Dim<D>: Dimension<D>,
+{
+    domain.validate(pos, None)?;
+    let n = pos.len().max(1) as f64;
+    let mut lo = [0.0; D];
+    let mut ext = [0.0; D];
+    for a in 0..D {
+        let (mn, mx) = if domain.periodic[a] {
+            (domain.lo[a], domain.hi[a])
+        } else {
+            pos.iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(mn, mx), p| {
+                    (mn.min(p[a]), mx.max(p[a]))
+                })
+        };
+        lo[a] = if mn.is_finite() { mn } else { 0.0 };
+        ext[a] = if (mx - mn).is_finite() { mx - mn } else { 0.0 };
+    }
+    // Mean spacing over the axes with extent (a flat axis has one cell).
+    let live: Vec<f64> = ext.iter().copied().filter(|&e| e > 0.0).collect();
+    let volume: f64 = live.iter().product();
+    let cell = if live.is_empty() {
+        1.0
+    } else {
+        (volume / n).powf(1.0 / live.len() as f64)
+    };
+    // Cells per axis, capped so that the tile index keeps within the key's Morton bits.
+    let tb = tile_bits.min(bits_per_axis(D) - 1);
+    let max_cells = (1u64 << bits_per_axis(D)) - 1;
+    let per_tile = 1u64 << tb;
+    let mut cells = [1u64; D];
+    for a in 0..D {
+        if ext[a] > 0.0 {
+            cells[a] = ((ext[a] / cell).ceil() as u64).clamp(1, max_cells);
+        }
+    }
+    let keys: Vec<(u64, u64)> = pos
+        .par_iter()
+        .map(|p| {
+            let mut tile = [0u64; D];
+            let mut inner = 0u64;
+            for a in (0..D).rev() {
+                let c = if ext[a] > 0.0 {
+                    (((p[a] - lo[a]) / ext[a] * cells[a] as f64).max(0.0) as u64).min(cells[a] - 1)
+                } else {
+                    0
+                };
+                tile[a] = c >> tb;
+                inner = inner * per_tile + (c & (per_tile - 1));
+            }
+            let t = match D {
+                1 => tile[0],
+                2 => spread2(tile[0]) | (spread2(tile[1]) << 1),
+                _ => spread3(tile[0]) | (spread3(tile[1]) << 1) | (spread3(tile[2]) << 2),
+            };
+            (t, inner)
+        })
+        .collect();
+    let mut perm: Vec<usize> = (0..pos.len()).collect();
+    perm.par_sort_by_key(|&i| keys[i]);
+    Ok(perm)
+}
+
 /// Apply a gather permutation to a slice: `out[k] = v[perm[k]]`. Panics if an entry of `perm`
 /// is out of range (use `Particles::reorder` for a checked, in-place version).
 pub fn permute<T: Clone + Send + Sync>(v: &[T], perm: &[usize]) -> Vec<T> {
