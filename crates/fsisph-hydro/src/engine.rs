@@ -288,21 +288,17 @@ pub fn par_fill<T: Send, F: Fn(usize) -> T + Sync + Send>(out: &mut [T], f: F) {
 /// particles still make 10 tasks.
 pub(crate) const SYM_CHUNK: usize = 1024;
 
-/// Real particles per block of a [`PairCache`] (a fixed split, so nothing depends on the
-/// thread count).
-pub(crate) const CACHE_BLOCK: usize = 128;
-
 /// Per-pair values an evaluation keeps for the compatible-energy pass that follows it (the
-/// opt-in pair caches of PSPH and FSISPH): per block of [`CACHE_BLOCK`] real particles, the
-/// pairs within support in row order, `stride` numbers each. Valid for the state the
+/// opt-in pair caches of PSPH and FSISPH): per chunk of the symmetric passes, the pairs
+/// within support in visiting order ([`PairGeometry::for_each_pair_sym`]: a pair inside the
+/// chunk once), `stride` numbers each. Valid for the state the
 /// evaluation saw (the formulation contract: the compatible pass runs at the evaluation's
 /// positions); dropped on restore; a block whose pair count no longer matches is recomputed,
 /// with the very functions that filled it, so the result has the same bits either way.
 #[derive(Debug, Default)]
 pub(crate) struct PairCache {
-    /// (all particles, real particles, particles per block) at the evaluation; `None` when
-    /// empty. The block size tells a gather evaluation's cache ([`CACHE_BLOCK`]) from a
-    /// symmetric one's ([`SYM_CHUNK`], whose blocks hold each inside pair once).
+    /// (all particles, real particles, particles per chunk) at the evaluation; `None` when
+    /// empty.
     shape: Option<(usize, usize, usize)>,
     blocks: Vec<Vec<f64>>,
     /// Real particles per chunk of the symmetric passes; 0 means [`SYM_CHUNK`] (tests set
@@ -341,135 +337,6 @@ impl PairCache {
             + self.blocks.capacity() * std::mem::size_of::<Vec<f64>>()
     }
 
-    #[cfg(test)]
-    /// `body(i, cache)` for every real particle `0..n_real` in order, collected; with
-    /// `enabled` each call gets its block's buffer to append its pairs' values to (and the
-    /// cache is then valid for `(n, n_real)`), else `None` and the cache is freed.
-    pub fn evaluate<T: Send>(
-        &mut self,
-        enabled: bool,
-        n: usize,
-        n_real: usize,
-        body: impl Fn(usize, Option<&mut Vec<f64>>) -> T + Sync,
-    ) -> Vec<T> {
-        let mut all = Vec::new();
-        self.evaluate_chunked(enabled, n, n_real, n_real, body, |_, v| all = v);
-        all
-    }
-
-    /// As [`PairCache::evaluate`], in consecutive chunks of about `chunk` particles (rounded
-    /// up to whole cache blocks): each chunk is evaluated in parallel and handed to
-    /// `sink(first_index, values)` before the next one starts, so only one chunk's values
-    /// exist at a time (a formulation's per-particle accumulators can be far larger than
-    /// its outputs). The values, and the cache, are the same whatever the chunk size.
-    pub fn evaluate_chunked<T: Send>(
-        &mut self,
-        enabled: bool,
-        n: usize,
-        n_real: usize,
-        chunk: usize,
-        body: impl Fn(usize, Option<&mut Vec<f64>>) -> T + Sync,
-        mut sink: impl FnMut(usize, Vec<T>),
-    ) {
-        let chunk = chunk.div_ceil(CACHE_BLOCK).max(1) * CACHE_BLOCK;
-        if enabled {
-            self.blocks
-                .resize_with(n_real.div_ceil(CACHE_BLOCK), Vec::new);
-        } else {
-            self.blocks = Vec::new();
-            self.shape = None;
-        }
-        let body = &body;
-        let mut lo = 0;
-        while lo < n_real {
-            let hi = (lo + chunk).min(n_real);
-            let values = if enabled {
-                let b0 = lo / CACHE_BLOCK;
-                self.blocks[b0..hi.div_ceil(CACHE_BLOCK)]
-                    .par_iter_mut()
-                    .enumerate()
-                    .flat_map_iter(|(k, pairs)| {
-                        pairs.clear();
-                        let b = b0 + k;
-                        let range = b * CACHE_BLOCK..((b + 1) * CACHE_BLOCK).min(n_real);
-                        range
-                            .map(move |i| body(i, Some(&mut *pairs)))
-                            .collect::<Vec<_>>()
-                    })
-                    .collect()
-            } else {
-                (lo..hi).into_par_iter().map(|i| body(i, None)).collect()
-            };
-            sink(lo, values);
-            lo = hi;
-        }
-        if enabled {
-            self.shape = Some((n, n_real, CACHE_BLOCK));
-        }
-    }
-
-    /// The compatible pass: `out[i] = Σ_j term(i, j, values_ij)` over the pairs of each real
-    /// particle i within support, in row order, with the cached values where valid and
-    /// otherwise `pieces(i, p, buf)` (which appends the same `stride` values the evaluation
-    /// cached) recomputed pair by pair. `shape` = (all particles, real particles) now.
-    pub fn compatible<const D: usize, K: Kernel<D>>(
-        &self,
-        geo: &PairGeometry<'_, D, K>,
-        (n, n_real): (usize, usize),
-        stride: usize,
-        out: &mut [f64],
-        pieces: impl Fn(usize, &Pair<D>, &mut Vec<f64>) + Sync,
-        term: impl Fn(usize, usize, &[f64]) -> f64 + Sync,
-    ) {
-        let valid = self.shape == Some((n, n_real, CACHE_BLOCK))
-            && self.blocks.len() == n_real.div_ceil(CACHE_BLOCK);
-        let slow = |i0: usize, chunk: &mut [f64]| {
-            self.recomputed
-                .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            let mut buf = Vec::with_capacity(stride);
-            for (k, o) in chunk.iter_mut().enumerate() {
-                let i = i0 + k;
-                let mut du = 0.0;
-                geo.for_each_pair(i, |p| {
-                    buf.clear();
-                    pieces(i, p, &mut buf);
-                    du += term(i, p.j, &buf);
-                });
-                *o = du;
-            }
-        };
-        out[..n_real]
-            .par_chunks_mut(CACHE_BLOCK)
-            .enumerate()
-            .for_each(|(b, chunk)| {
-                let i0 = b * CACHE_BLOCK;
-                if !valid {
-                    slow(i0, chunk);
-                    return;
-                }
-                let pairs = &self.blocks[b];
-                let mut at = 0;
-                let mut ok = true;
-                for (k, o) in chunk.iter_mut().enumerate() {
-                    let i = i0 + k;
-                    let mut du = 0.0;
-                    geo.for_each_near(i, |j, _, _| {
-                        match pairs.get(at..at + stride) {
-                            Some(e) => du += term(i, j, e),
-                            None => ok = false,
-                        }
-                        at += stride;
-                    });
-                    *o = du;
-                }
-                if !ok || at != pairs.len() {
-                    // The pairs within support changed since the evaluation (a broken
-                    // contract): recompute rather than use mismatched values.
-                    slow(i0, chunk);
-                }
-            });
-    }
-
     /// Real particles per chunk of the symmetric passes.
     fn sym_chunk(&self) -> usize {
         if self.chunk == 0 {
@@ -491,12 +358,33 @@ impl PairCache {
         &mut self,
         geo: &PairGeometry<'_, D, K>,
         enabled: bool,
-        (n, n_real): (usize, usize),
+        shape: (usize, usize),
         zero: A,
         visit: impl Fn(usize, &Pair<D>, &mut A, Option<&mut A>, Option<&mut Vec<f64>>) + Sync,
     ) -> Vec<A> {
+        let mut all = Vec::new();
+        self.evaluate_sym_chunked(geo, enabled, shape, shape.1, zero, visit, |_, v| all = v);
+        all
+    }
+
+    /// As [`PairCache::evaluate_sym`], in consecutive pieces of about `piece` real particles
+    /// (rounded up to whole chunks): each piece's accumulators are handed to
+    /// `sink(first_index, accs)` before the next piece is evaluated, so only one piece's
+    /// accumulators exist at a time (a formulation's can be far larger than its outputs).
+    /// Pairs are symmetric within a chunk only, so the result does not depend on `piece`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn evaluate_sym_chunked<const D: usize, K: Kernel<D>, A: Clone + Send + Sync>(
+        &mut self,
+        geo: &PairGeometry<'_, D, K>,
+        enabled: bool,
+        (n, n_real): (usize, usize),
+        piece: usize,
+        zero: A,
+        visit: impl Fn(usize, &Pair<D>, &mut A, Option<&mut A>, Option<&mut Vec<f64>>) + Sync,
+        mut sink: impl FnMut(usize, Vec<A>),
+    ) {
         let chunk = self.sym_chunk();
-        let mut accs = vec![zero; n_real];
+        let piece = piece.div_ceil(chunk).max(1) * chunk;
         let run = |b: usize, acc: &mut [A], mut cache: Option<&mut Vec<f64>>| {
             if let Some(c) = cache.as_deref_mut() {
                 c.clear();
@@ -517,19 +405,31 @@ impl PairCache {
         };
         if enabled {
             self.blocks.resize_with(n_real.div_ceil(chunk), Vec::new);
-            accs.par_chunks_mut(chunk)
-                .zip(self.blocks.par_iter_mut())
-                .enumerate()
-                .for_each(|(b, (acc, c))| run(b, acc, Some(c)));
-            self.shape = Some((n, n_real, chunk));
         } else {
             self.blocks = Vec::new();
             self.shape = None;
-            accs.par_chunks_mut(chunk)
-                .enumerate()
-                .for_each(|(b, acc)| run(b, acc, None));
         }
-        accs
+        let mut lo = 0;
+        while lo < n_real {
+            let hi = (lo + piece).min(n_real);
+            let mut accs = vec![zero.clone(); hi - lo];
+            let b0 = lo / chunk;
+            if enabled {
+                accs.par_chunks_mut(chunk)
+                    .zip(self.blocks[b0..hi.div_ceil(chunk)].par_iter_mut())
+                    .enumerate()
+                    .for_each(|(k, (acc, c))| run(b0 + k, acc, Some(c)));
+            } else {
+                accs.par_chunks_mut(chunk)
+                    .enumerate()
+                    .for_each(|(k, acc)| run(b0 + k, acc, None));
+            }
+            sink(lo, accs);
+            lo = hi;
+        }
+        if enabled {
+            self.shape = Some((n, n_real, chunk));
+        }
     }
 
     /// The compatible pass after [`PairCache::evaluate_sym`]: `out[i] = Σ_j term(i, j, values,
@@ -691,37 +591,81 @@ pub(crate) mod test_scene {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::engine::test_scene::scene;
+    use sph_kernels::KernelKind;
+    use sph_neighbors::{CellList, NeighborSearch};
 
-    /// A chunked evaluation hands over the same values in the same order, and leaves the
-    /// same cache, as one evaluation over all particles, for any chunk size (including ones
-    /// that are not whole cache blocks and one larger than the particle count).
+    /// A symmetric evaluation in pieces hands over the same accumulators, and leaves the same
+    /// cache, as one over all particles, for any piece size (including ones that are not
+    /// whole chunks and one larger than the particle count); and every chunk size gives each
+    /// particle the same pair sums as the gather (chunk 1) up to the order of the sum.
     #[test]
-    fn chunked_evaluation_equals_the_whole_one() {
-        let (n, n_real) = (1000, 777);
-        // Particle i caches i % 5 + 1 values, so the blocks have uneven lengths.
-        let body = |i: usize, cache: Option<&mut Vec<f64>>| {
-            if let Some(c) = cache {
-                c.extend((0..i % 5 + 1).map(|k| (i * 10 + k) as f64));
-            }
-            (i as f64).sqrt()
+    fn symmetric_evaluation_in_pieces_and_chunks() {
+        let (p, n_real, ghosts, materials, domain) = scene();
+        let kernel = KernelKind::WendlandC4;
+        let radii: Vec<f64> = p
+            .h()
+            .iter()
+            .map(|h| Kernel::<2>::extent(&kernel) * h)
+            .collect();
+        let mut nl = CellList::default().build(p.pos(), &radii, &domain).unwrap();
+        nl.sort_rows();
+        let sys = crate::HydroSystem {
+            particles: &p,
+            n_real,
+            ghosts: &ghosts,
+            neighbors: &nl,
+            domain: &domain,
+            materials: &materials,
         };
-        for enabled in [false, true] {
-            let mut whole = PairCache::default();
-            let want = whole.evaluate(enabled, n, n_real, body);
-            assert_eq!(want.len(), n_real);
-            for chunk in [1, 100, 128, 300, 777, 5000] {
-                let mut c = PairCache::default();
+        let geo = PairGeometry::of(&sys, &kernel);
+        let n = p.len();
+        // (pairs seen, Σ w_i, Σ r_ij) per particle; each pair caches (j, w_i).
+        type A = (usize, f64, Vector<2>);
+        let visit =
+            |i: usize, pr: &Pair<2>, a: &mut A, b: Option<&mut A>, c: Option<&mut Vec<f64>>| {
+                if let Some(c) = c {
+                    c.extend([pr.j as f64, pr.w_i]);
+                }
+                *a = (a.0 + 1, a.1 + pr.w_i, a.2 + pr.r_ij);
+                if let Some(b) = b {
+                    let q = pr.seen_from_j(i);
+                    *b = (b.0 + 1, b.1 + q.w_i, b.2 + q.r_ij);
+                }
+            };
+        let zero: A = (0, 0.0, Vector::<2>::zeros());
+        let mut gather = PairCache {
+            chunk: 1,
+            ..PairCache::default()
+        };
+        let want = gather.evaluate_sym(&geo, false, (n, n_real), zero, visit);
+        for chunk in [7, 0] {
+            let mut whole = PairCache {
+                chunk,
+                ..PairCache::default()
+            };
+            let all = whole.evaluate_sym(&geo, true, (n, n_real), zero, visit);
+            for (k, (a, b)) in want.iter().zip(&all).enumerate() {
+                assert_eq!(a.0, b.0, "particle {k}: pair count");
+                assert!((a.1 - b.1).abs() <= 1e-12 * a.1.abs(), "particle {k}");
+                assert!(
+                    (a.2 - b.2).norm() <= 1e-12 * (1.0 + a.2.norm()),
+                    "particle {k}"
+                );
+            }
+            for piece in [1, 100, 1024, 5000] {
+                let mut c = PairCache {
+                    chunk,
+                    ..PairCache::default()
+                };
                 let mut got = Vec::new();
-                let mut starts = Vec::new();
-                c.evaluate_chunked(enabled, n, n_real, chunk, body, |lo, v| {
-                    assert_eq!(lo, got.len(), "chunks arrive in order");
-                    starts.push(lo);
+                c.evaluate_sym_chunked(&geo, true, (n, n_real), piece, zero, visit, |lo, v| {
+                    assert_eq!(lo, got.len(), "pieces arrive in order");
                     got.extend(v);
                 });
-                assert_eq!(got, want, "chunk {chunk}");
-                assert!(starts.iter().all(|s| s % CACHE_BLOCK == 0), "{starts:?}");
+                assert!(got == all, "chunk {chunk}, piece {piece}");
                 assert_eq!(c.shape, whole.shape);
-                assert_eq!(c.blocks, whole.blocks, "chunk {chunk}");
+                assert_eq!(c.blocks, whole.blocks, "chunk {chunk}, piece {piece}");
             }
         }
     }

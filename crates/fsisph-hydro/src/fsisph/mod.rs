@@ -114,11 +114,43 @@ struct PairAccel<const D: usize> {
     /// The kernel gradient ∇W_i the pair's momentum, continuity and consistent work use:
     /// M̃_i⁻ᵀ∇W_i under the linear correction, else ∇W_i.
     g_i: Vector<D>,
+    /// The same for j: M̃_j⁻ᵀ∇W_j or ∇W_j.
+    g_j: Vector<D>,
     a_i: Vector<D>,
     a_j: Vector<D>,
+    /// Viscous pressures Π ρ_i ρ_j as i and as j compute them (time-step vote).
     q_i: f64,
+    q_j: f64,
     same: bool,
     cond: ConditionKind,
+}
+
+impl<const D: usize> PairCore<D> {
+    /// The pair seen from j, given j's consistent work `e_j` (as [`Fsisph::compatible_pieces`]
+    /// computes it): exactly the bits j's own `pair_core` gives. The gradients and
+    /// accelerations change sign and swap (C·(−g) = −(C·g), the stress and viscosity are
+    /// symmetric in i and j), the interface velocities swap, the diffusion is antisymmetric
+    /// (spec §1.5, the property tests of the interface model).
+    #[inline(always)]
+    fn seen_from_j(&self, e_j: f64) -> Self {
+        let pa = &self.pa;
+        Self {
+            pa: PairAccel {
+                g_i: -pa.g_j,
+                g_j: -pa.g_i,
+                a_i: -pa.a_j,
+                a_j: -pa.a_i,
+                q_i: pa.q_j,
+                q_j: pa.q_i,
+                same: pa.same,
+                cond: pa.cond,
+            },
+            vsi: self.vsj,
+            vsj: self.vsi,
+            d: -self.d,
+            e_i: e_j,
+        }
+    }
 }
 
 /// Particles per chunk of the force loop's accumulators (`PairCache::evaluate_chunked`):
@@ -471,9 +503,11 @@ where
         };
         PairAccel {
             g_i,
+            g_j,
             a_i: apply(&si, &g_i),
             a_j: apply(&sj, &g_j),
             q_i: pi * rho[i] * rho[j],
+            q_j: pi * rho[j] * rho[i],
             same,
             cond,
         }
@@ -708,9 +742,32 @@ where
     /// A_ij = −(a_i + a_j), what the compatible pass needs of it.
     #[inline(always)]
     fn compatible_pieces(&self, i: usize, j: usize, c: &PairCore<D>, vl: &[Vector<D>]) -> [f64; 2] {
-        let e_j = -2.0 * c.pa.a_j.dot(&(c.vsj - vl[j]));
-        let (alpha, beta) = self.partition(i, j, c.e_i, e_j, c.d);
+        let (alpha, beta) = self.partition(i, j, c.e_i, Self::e_j(j, c, vl), c.d);
         [alpha, beta]
+    }
+
+    /// j's consistent work e_j = −2 a_j·(v*_j − v_j) of a pair seen from i: the bits j's own
+    /// `pair_core` gives as its e_i ((−a)·(v − v*) = a·(v* − v) termwise, exactly).
+    #[inline(always)]
+    fn e_j(j: usize, c: &PairCore<D>, vl: &[Vector<D>]) -> f64 {
+        -2.0 * c.pa.a_j.dot(&(c.vsj - vl[j]))
+    }
+
+    /// What the compatible pass keeps of a pair seen from i: A_ij = −(a_i + a_j), then the
+    /// (α, β) of i's share and of j's (j's view of the pair, for the symmetric pass).
+    #[inline(always)]
+    fn compatible_values(
+        &self,
+        i: usize,
+        j: usize,
+        c: &PairCore<D>,
+        vl: &[Vector<D>],
+        buf: &mut Vec<f64>,
+    ) {
+        buf.extend_from_slice((-(c.pa.a_i + c.pa.a_j)).as_slice());
+        buf.extend_from_slice(&self.compatible_pieces(i, j, c, vl));
+        let cj = c.seen_from_j(Self::e_j(j, c, vl));
+        buf.extend_from_slice(&self.compatible_pieces(j, i, &cj, vl));
     }
 
     /// Energy diffusion per unit partner mass (paper eq. 23), antisymmetric under i ↔ j.
@@ -973,78 +1030,86 @@ where
         let strength = this.strength_on();
         let smooth = multi && this.config.viscosity_reduction == ViscosityReduction::Ramped;
         let need_gp = this.need_grad_p();
-        // One particle's pair loop; with `cache`, also the pieces the compatible pass needs
-        // (the same expressions as `compatible_pieces`, hence the same bits).
-        // The body is instantiated twice (`FULL` true / false, see `full_physics`).
-        macro_rules! body {
-            ($full:literal) => {
-                |i: usize, mut cache: Option<&mut Vec<f64>>| -> Acc<D> {
-                    let (multi, strength, smooth) =
-                        ($full && multi, $full && strength, $full && smooth);
-                    let mut acc = Acc::<D>::default();
-                    geo.for_each_pair(i, |p| {
-                        let j = p.j;
-                        let core = this.pair_core::<$full>(sys, thermo, i, p, vl);
-                        let pa = &core.pa;
-                        acc.dv += (pa.a_i + pa.a_j) * mass[j];
-                        let dvi = vl[i] - core.vsi;
-                        // Consistent work (eq. 12, sign corrected) plus energy diffusion (eq. 23).
-                        acc.du += mass[j] * (core.e_i + core.d);
-                        if let Some(c) = cache.as_deref_mut() {
-                            c.extend_from_slice((-(pa.a_i + pa.a_j)).as_slice());
-                            c.extend_from_slice(&this.compatible_pieces(i, j, &core, vl));
+        // One side's sums of a pair, seen from `me` (`p` and `core` seen from `me`): one
+        // expression for both sides, so a pair visited once gives j exactly the bits of j's
+        // own visit (engine::PairCache::evaluate_sym). With the cache, the visit from i also
+        // keeps what the compatible pass needs of both sides (`compatible_values`).
+        // The loop is instantiated twice (`FULL` true / false, see `full_physics`).
+        macro_rules! visit {
+            ($full:literal) => {{
+                let (multi, strength, smooth) =
+                    ($full && multi, $full && strength, $full && smooth);
+                let side = move |acc: &mut Acc<D>, me: usize, p: &Pair<D>, core: &PairCore<D>| {
+                    let ot = p.j;
+                    let pa = &core.pa;
+                    acc.dv += (pa.a_i + pa.a_j) * mass[ot];
+                    let dv_me = vl[me] - core.vsi;
+                    // Consistent work (eq. 12, sign corrected) plus energy diffusion (eq. 23).
+                    acc.du += mass[ot] * (core.e_i + core.d);
+                    let vol_ot = mass[ot] / rho[ot];
+                    acc.div += vol_ot * dv_me.dot(&pa.g_i);
+                    if pa.same && cd > 0.0 {
+                        // Paper eq. 22.
+                        let hb = 0.5 * (h[me] + h[ot]);
+                        let cb = 0.5 * (thermo.sound_speed[me] + thermo.sound_speed[ot]);
+                        let gbar = (p.grad_i + p.grad_j) * 0.5;
+                        acc.drho_diff -=
+                            cd * mass[ot] * (rho[ot] - rho[me]) * cb * hb * p.r_ij.dot(&gbar)
+                                / (rho[ot] * (p.r * p.r + DIFF_EPS2 * hb * hb));
+                    }
+                    let v_ij = vel[me] - vel[ot];
+                    acc.kin.add_weighted(
+                        sys,
+                        me,
+                        p,
+                        vol_ot,
+                        &(dv_me * 2.0),
+                        pa.q_i,
+                        v_ij.norm_squared(),
+                        None,
+                    );
+                    if strength && pa.same {
+                        acc.a_loc -= (v_ij * p.grad_i.transpose()) * vol_ot;
+                        acc.m_loc -= (p.r_ij * p.grad_i.transpose()) * vol_ot;
+                    }
+                    if need_gp {
+                        acc.gp -= p.grad_i * (vol_ot * (thermo.pressure[me] - thermo.pressure[ot]));
+                    }
+                    if multi {
+                        if !pa.same {
+                            // Eq. 24 with the corrected sign: ∇W points towards the
+                            // neighbour, so the sum over the other material points out of
+                            // this particle's material.
+                            acc.normal += p.grad_i * vol_ot;
+                            acc.n_iface += 1;
                         }
-                        let vol_j = mass[j] / rho[j];
-                        acc.div += vol_j * dvi.dot(&pa.g_i);
-                        if pa.same && cd > 0.0 {
-                            // Paper eq. 22.
-                            let hb = 0.5 * (h[i] + h[j]);
-                            let cb = 0.5 * (thermo.sound_speed[i] + thermo.sound_speed[j]);
-                            let gbar = (p.grad_i + p.grad_j) * 0.5;
-                            acc.drho_diff -=
-                                cd * mass[j] * (rho[j] - rho[i]) * cb * hb * p.r_ij.dot(&gbar)
-                                    / (rho[j] * (p.r * p.r + DIFF_EPS2 * hb * hb));
-                        }
-                        let v_ij = vel[i] - vel[j];
-                        acc.kin.add_weighted(
-                            sys,
-                            i,
-                            p,
-                            vol_j,
-                            &(dvi * 2.0),
-                            pa.q_i,
-                            v_ij.norm_squared(),
-                            None,
-                        );
-                        if strength && pa.same {
-                            acc.a_loc -= (v_ij * p.grad_i.transpose()) * vol_j;
-                            acc.m_loc -= (p.r_ij * p.grad_i.transpose()) * vol_j;
-                        }
-                        if need_gp {
-                            acc.gp -=
-                                p.grad_i * (vol_j * (thermo.pressure[i] - thermo.pressure[j]));
-                        }
-                        if multi {
-                            if !pa.same {
-                                // Eq. 24 with the corrected sign: ∇W_i points towards j, so the
-                                // sum over the other material points out of i's material.
-                                acc.normal += p.grad_i * vol_j;
-                                acc.n_iface += 1;
-                            }
-                            if smooth {
-                                let (ni, nj) = (this.normal_lag[i], this.normal_lag[j]);
-                                if ni != Vector::<D>::zeros() && nj != Vector::<D>::zeros() {
-                                    let s = if pa.same { 1.0 } else { -1.0 };
-                                    let w = vol_j * 0.5 * (p.w_i + p.w_j);
-                                    acc.sm_num += w * (s * ni.dot(&nj)).max(0.0);
-                                    acc.sm_den += w;
-                                }
+                        if smooth {
+                            let (ni, nj) = (this.normal_lag[me], this.normal_lag[ot]);
+                            if ni != Vector::<D>::zeros() && nj != Vector::<D>::zeros() {
+                                let s = if pa.same { 1.0 } else { -1.0 };
+                                let w = vol_ot * 0.5 * (p.w_i + p.w_j);
+                                acc.sm_num += w * (s * ni.dot(&nj)).max(0.0);
+                                acc.sm_den += w;
                             }
                         }
-                    });
-                    acc
+                    }
+                };
+                move |i: usize,
+                      p: &Pair<D>,
+                      acc_i: &mut Acc<D>,
+                      acc_j: Option<&mut Acc<D>>,
+                      cache: Option<&mut Vec<f64>>| {
+                    let core = this.pair_core::<$full>(sys, thermo, i, p, vl);
+                    if let Some(c) = cache {
+                        this.compatible_values(i, p.j, &core, vl, c);
+                    }
+                    side(acc_i, i, p, &core);
+                    if let Some(acc_j) = acc_j {
+                        let cj = core.seen_from_j(Self::e_j(p.j, &core, vl));
+                        side(acc_j, p.j, &p.seen_from_j(i), &cj);
+                    }
                 }
-            };
+            }};
         }
         // The accumulators (up to ~0.5 KB per particle in 3-D) exist one chunk at a time:
         // each chunk is finished into the outputs before the next is evaluated.
@@ -1111,10 +1176,19 @@ where
             }
         };
         let pc = this.config.pair_cache;
+        let zero = Acc::<D>::default();
         if full {
-            cache.evaluate_chunked(pc, n, n_real, EVAL_CHUNK, body!(true), sink);
+            cache.evaluate_sym_chunked(&geo, pc, (n, n_real), EVAL_CHUNK, zero, visit!(true), sink);
         } else {
-            cache.evaluate_chunked(pc, n, n_real, EVAL_CHUNK, body!(false), sink);
+            cache.evaluate_sym_chunked(
+                &geo,
+                pc,
+                (n, n_real),
+                EVAL_CHUNK,
+                zero,
+                visit!(false),
+                sink,
+            );
         }
         self.cache = cache;
         self.interface_pairs.store(n_iface, Ordering::Relaxed);
@@ -1154,20 +1228,22 @@ where
         // α w + β (`partition`). Cached per pair: [A_ij, α, β].
         macro_rules! pass {
             ($full:literal) => {
-                self.cache.compatible(
+                self.cache.compatible_sym(
                     &geo,
                     (sys.particles.len(), sys.n_real),
-                    D + 2,
+                    D + 4,
                     out,
                     |i, p, buf| {
                         let core = self.pair_core::<$full>(sys, thermo, i, p, vl);
-                        buf.extend_from_slice((-(core.pa.a_i + core.pa.a_j)).as_slice());
-                        buf.extend_from_slice(&self.compatible_pieces(i, p.j, &core, vl));
+                        self.compatible_values(i, p.j, &core, vl, buf);
                     },
-                    |i, j, e| {
+                    |me, ot, e, from_j| {
+                        // Values of the visit from i: A_ij, (α, β) of i, (α, β) of j;
+                        // A_ji = −A_ij bitwise.
                         let a = Vector::<D>::from_column_slice(&e[..D]);
-                        let work = (v_half[i] - v_half[j]).dot(&a);
-                        mass[j] * (e[D] * work + e[D + 1])
+                        let (a, k) = if from_j { (-a, D + 2) } else { (a, D) };
+                        let work = (v_half[me] - v_half[ot]).dot(&a);
+                        mass[ot] * (e[k] * work + e[k + 1])
                     },
                 )
             };
@@ -1312,5 +1388,103 @@ where
             self.set_step_hint(v.dt);
         }
         v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::test_scene::{rel_diff, scene};
+    use crate::viscosity::{AnyViscosity, LimitedMonaghanGingold, MonaghanGingold};
+    use sph_kernels::KernelKind;
+    use sph_neighbors::{CellList, NeighborSearch};
+
+    /// The second evaluation's outputs and the compatible du/dt after it, for chunk size
+    /// `chunk` of the symmetric passes (as classic SPH's test), with preset `config`.
+    fn passes(config: &FsisphConfig, chunk: usize, cache: bool) -> (Derivatives<2>, Vec<f64>) {
+        let (p, n_real, ghosts, materials, domain) = scene();
+        let kernel = KernelKind::WendlandC4;
+        let radii: Vec<f64> = p
+            .h()
+            .iter()
+            .map(|h| Kernel::<2>::extent(&kernel) * h)
+            .collect();
+        let mut nl = CellList::default().build(p.pos(), &radii, &domain).unwrap();
+        nl.sort_rows();
+        let sys = HydroSystem {
+            particles: &p,
+            n_real,
+            ghosts: &ghosts,
+            neighbors: &nl,
+            domain: &domain,
+            materials: &materials,
+        };
+        let visc =
+            AnyViscosity::Limited(LimitedMonaghanGingold::new(MonaghanGingold::default(), 2.0));
+        let config = FsisphConfig {
+            pair_cache: cache,
+            ..config.clone()
+        };
+        let mut f = Fsisph::new(kernel, visc, config).unwrap();
+        f.cache.chunk = chunk;
+        f.set_step_hint(1e-3);
+        let mut rho = p.rho().to_vec();
+        f.pre_step(&sys, &mut rho).unwrap();
+        let mut thermo = Thermo::default();
+        f.update_aux(&sys, &mut thermo).unwrap();
+        let mut out = Derivatives::zeros(n_real);
+        f.evaluate(&sys, &thermo, &mut out).unwrap();
+        f.evaluate(&sys, &thermo, &mut out).unwrap();
+        let v_half: Vec<Vector<2>> = (0..p.len())
+            .map(|k| p.vel()[k] + out.dvdt[k.min(n_real - 1)] * 1e-3)
+            .collect();
+        let mut dudt0 = out.dudt.clone();
+        dudt0.resize(p.len(), 0.0);
+        ghosts.copy_scalar(n_real, &mut dudt0);
+        let mut du = vec![0.0; n_real];
+        f.compatible_dudt(&sys, &thermo, &v_half, &dudt0, &mut du);
+        (out, du)
+    }
+
+    /// Chunks of one particle make the symmetric passes a gather; larger chunks compute a
+    /// pair inside a chunk once and give j its side (accelerations, works, interface
+    /// velocities, diffusion, normals, the compatible split) from i's visit. Both presets
+    /// (the paper's half-step velocity and f_ij partition; the HLLC state with the linear
+    /// correction and the defect split), two materials so the interface paths run. Equal up
+    /// to the order of each particle's sum: 1e-12 of each field's largest value (as classic
+    /// SPH's test; a pair missed or j's side wrong is off by ~1e-2).
+    #[test]
+    fn symmetric_passes_equal_the_gather() {
+        for (name, config) in [
+            ("fsisph-paper", FsisphConfig::paper()),
+            ("fsisph-hllc", FsisphConfig::hllc()),
+        ] {
+            let (gather, du_gather) = passes(&config, 1, false);
+            for (chunk, cache) in [(7, false), (100, true), (0, false), (0, true)] {
+                let (sym, du_sym) = passes(&config, chunk, cache);
+                let flat =
+                    |v: &[Vector<2>]| v.iter().flat_map(|x| x.iter().copied()).collect::<Vec<_>>();
+                let flat_t =
+                    |v: &[Tensor<2>]| v.iter().flat_map(|x| x.iter().copied()).collect::<Vec<_>>();
+                let checks = [
+                    ("dv/dt", flat(&gather.dvdt), flat(&sym.dvdt)),
+                    ("du/dt", gather.dudt.clone(), sym.dudt.clone()),
+                    ("drho/dt", gather.drhodt.clone(), sym.drhodt.clone()),
+                    ("grad v", flat_t(&gather.grad_v), flat_t(&sym.grad_v)),
+                    ("h ideal", gather.h_ideal.clone(), sym.h_ideal.clone()),
+                    ("max Q", gather.max_q.clone(), sym.max_q.clone()),
+                    ("compatible du/dt", du_gather.clone(), du_sym.clone()),
+                ];
+                for (what, a, b) in checks {
+                    let d = rel_diff(a.iter().copied(), b.iter().copied());
+                    assert!(
+                        d < 1e-12,
+                        "{name}, chunk {chunk}, cache {cache}: {what} differs by {d:e}"
+                    );
+                }
+            }
+            assert!(gather.max_q.iter().any(|&q| q > 0.0), "{name}");
+            assert!(du_gather.iter().any(|&d| d != 0.0), "{name}");
+        }
     }
 }
