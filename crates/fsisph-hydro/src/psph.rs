@@ -272,25 +272,39 @@ where
         let gm1 = &self.gm1;
         let nu = D as f64;
         let w0 = self.kernel.w(0.0);
-        // P̄, ∂P̄/∂h, n̄, ∂n̄/∂h in one gather loop (spec §3.2), ∂W/∂h = −(ν W + q w'/h^ν)/h.
+        // P̄, ∂P̄/∂h, n̄, ∂n̄/∂h in one pair loop (spec §3.2), ∂W/∂h = −(ν W + q w'/h^ν)/h.
         // The factors ν, 1/h^ν and 1/h are the same for every pair of row i, so the loop sums
         // Σ x_j W and Σ x_j q w' (and the same without x_j) and ∂/∂h is assembled once per
         // particle: no division per pair.
-        let sums: Vec<(f64, f64)> = (0..n_real)
+        // Σ x_j W, Σ x_j q w', Σ W, Σ q w' of one side, seen from `me`, in a symmetric pass
+        // (a pair inside a chunk visited once; both sides' kernel values come with it).
+        let side = |acc: &mut [f64; 4], p: &Pair<D>| {
+            let qw = p.q_i * p.dwdq_i;
+            let x_j = gm1[mat[p.j].index()] * mass[p.j] * u[p.j];
+            acc[0] += x_j * p.w_i;
+            acc[1] += x_j * qw;
+            acc[2] += p.w_i;
+            acc[3] += qw;
+        };
+        let raw = PairCache::default().evaluate_sym(
+            &geo,
+            false,
+            (n, n_real),
+            [0.0; 4],
+            |i, p, a, b, _| {
+                side(a, p);
+                if let Some(b) = b {
+                    side(b, &p.seen_from_j(i));
+                }
+            },
+        );
+        let sums: Vec<(f64, f64)> = raw
             .into_par_iter()
-            .map(|i| {
+            .enumerate()
+            .map(|(i, [xw, xqw, sw, sqw])| {
                 let hd = pow_d::<D>(h[i]);
                 let self_w = w0 / hd;
                 let x_i = gm1[mat[i].index()] * mass[i] * u[i];
-                let (mut xw, mut xqw, mut sw, mut sqw) = (0.0, 0.0, 0.0, 0.0);
-                geo.for_each_pair(i, |p| {
-                    let qw = p.q_i * p.dwdq_i;
-                    let x_j = gm1[mat[p.j].index()] * mass[p.j] * u[p.j];
-                    xw += x_j * p.w_i;
-                    xqw += x_j * qw;
-                    sw += p.w_i;
-                    sqw += qw;
-                });
                 let pb = x_i * self_w + xw;
                 let dpb = -(nu * pb + xqw / hd) / h[i];
                 let nb = self_w + sw;

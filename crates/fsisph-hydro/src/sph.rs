@@ -3,10 +3,10 @@
 //! continuity and the viscosity limiter. XSPH is off by default (the paper's comparison runs
 //! all use XSPH = false; spec §9 note 4).
 
-use crate::engine::{PairGeometry, kernel_side, par_fill, pow_d};
+use crate::engine::{Pair, PairGeometry, kernel_side, par_fill, pow_d};
 use crate::error::HydroError;
 use crate::formulation::{Derivatives, DtVote, Formulation, HydroSystem, Thermo, owen_weight};
-use crate::material::{DensityUpdate, evaluate_eos};
+use crate::material::evaluate_eos;
 use crate::smoothing::{IdealH, SmoothingConfig};
 use crate::viscosity::{ArtificialViscosity, ViscosityPair, ViscousTerms, balsara_factors};
 use rayon::prelude::*;
@@ -199,18 +199,6 @@ struct PairTerms<const D: usize> {
     /// i's side and j's side. `pair_terms(j, i)` would give them swapped, with the same bits.
     i: Side,
     j: Side,
-}
-
-/// Kernel factors of one side k of a pair: (w(q_k)/h_k^D, w'(q_k), g_k) with q_k = r/h_k and
-/// Visit the neighbours j of i within the pair support with (j, r_ij, |r_ij|²), in row order
-/// ([`PairGeometry::for_each_near`]).
-#[inline(always)]
-fn for_each_near<const D: usize, K: Kernel<D>>(
-    geo: &PairGeometry<'_, D, K>,
-    i: usize,
-    f: impl FnMut(usize, &Vector<D>, f64),
-) {
-    geo.for_each_near(i, f);
 }
 
 /// Mutable views of one block of the evaluation's outputs.
@@ -496,66 +484,17 @@ where
     /// density, with h = h_j (scatter, the reference code's choice, default) or h = h_i
     /// (gather, the textbook form); see [`DensitySum`].
     fn pre_step(&mut self, sys: &HydroSystem<'_, D>, rho: &mut [f64]) -> Result<(), HydroError> {
-        let part = sys.particles;
         self.scratch_is_eval = false;
-        self.scratch.refresh_inv_h(part.h());
-        let geo = self.geometry(sys);
-        let inv_h = &self.scratch.inv_h;
-        let mass = part.mass();
-        let summation: Vec<bool> = sys
-            .materials
-            .iter()
-            .map(|(_, _, m)| m.density == DensityUpdate::Summation)
-            .collect();
-        let mat = part.material();
-        let density_sum = self.config.density_sum;
-        let own_mass = self.config.own_mass_across_materials;
-        let kernel = &self.kernel;
-        let extent = kernel.extent();
-        let w0 = kernel.w(0.0);
-        rho[..sys.n_real]
-            .par_chunks_mut(BLOCK)
-            .enumerate()
-            .for_each(|(b, chunk)| {
-                for (k, r) in chunk.iter_mut().enumerate() {
-                    let i = b * BLOCK + k;
-                    if !summation[mat[i].index()] {
-                        continue;
-                    }
-                    let mut sum = mass[i] * (w0 * pow_d::<D>(inv_h[i]));
-                    // Pairs outside the support of the h used contribute exactly 0: skip them
-                    // before the square root.
-                    // m̂_j: the neighbour's mass, or i's own across materials (spec §3.1).
-                    let m_hat = |j: usize| {
-                        if own_mass && mat[j] != mat[i] {
-                            mass[i]
-                        } else {
-                            mass[j]
-                        }
-                    };
-                    match density_sum {
-                        DensitySum::Gather => {
-                            let reach = extent * geo.h[i];
-                            let (ih, norm) = (inv_h[i], pow_d::<D>(inv_h[i]));
-                            for_each_near(&geo, i, |j, _, r2| {
-                                if r2 < reach * reach {
-                                    sum += m_hat(j) * (kernel.w(r2.sqrt() * ih) * norm);
-                                }
-                            });
-                        }
-                        DensitySum::Scatter => {
-                            for_each_near(&geo, i, |j, _, r2| {
-                                let reach = extent * geo.h[j];
-                                if r2 < reach * reach {
-                                    let ih = inv_h[j];
-                                    sum += m_hat(j) * (kernel.w(r2.sqrt() * ih) * pow_d::<D>(ih));
-                                }
-                            });
-                        }
-                    }
-                    *r = sum;
-                }
-            });
+        self.scratch.refresh_inv_h(sys.particles.h());
+        let geo = self.geometry(sys).with_inv_h(&self.scratch.inv_h);
+        // m̂_j: the neighbour's mass, or i's own across materials (spec §3.1).
+        crate::fsisph::kinematics::summation_density(
+            sys,
+            &geo,
+            self.config.own_mass_across_materials,
+            self.config.density_sum == DensitySum::Scatter,
+            rho,
+        );
         Ok(())
     }
 
@@ -580,36 +519,40 @@ where
         self.omega.resize(n, 1.0);
         if self.config.grad_h {
             self.scratch.refresh_inv_h(sys.particles.h());
-            let geo = PairGeometry::of(sys, &self.kernel);
-            let inv_h = &self.scratch.inv_h;
-            let kernel = &self.kernel;
-            let extent = kernel.extent();
-            let w0 = kernel.w(0.0);
+            let geo = PairGeometry::of(sys, &self.kernel).with_inv_h(&self.scratch.inv_h);
+            let w0 = self.kernel.w(0.0);
             let n_real = sys.n_real;
-            self.omega[..n_real]
-                .par_chunks_mut(BLOCK)
-                .enumerate()
-                .for_each(|(b, chunk)| {
-                    for (k, om) in chunk.iter_mut().enumerate() {
-                        let i = b * BLOCK + k;
-                        let reach = extent * geo.h[i];
-                        let ih = inv_h[i];
-                        let mut nsum = w0;
-                        let mut dsum = 0.0;
-                        for_each_near(&geo, i, |_, _, r2| {
-                            if r2 < reach * reach {
-                                let q = r2.sqrt() * ih;
-                                let (w, dw) = kernel.w_dw(q);
-                                nsum += w;
-                                dsum += q * dw;
-                            }
-                        });
-                        *om = if dsum < 0.0 {
-                            (-dsum / (D as f64 * nsum)).max(1e-30)
-                        } else {
-                            1.0
-                        };
+            let h = sys.particles.h();
+            // (Σ_j W(r_ij, h_i), Σ_j q_i w'(q_i)) in a symmetric pass; beyond i's support
+            // both terms are exactly 0, so pairs within j's support only add nothing.
+            let side = |acc: &mut (f64, f64), p: &Pair<D>| {
+                acc.0 += p.w_i;
+                acc.1 += p.q_i * p.dwdq_i;
+            };
+            let sums = crate::engine::PairCache::default().evaluate_sym(
+                &geo,
+                false,
+                (n, n_real),
+                (0.0, 0.0),
+                |i, p, a, b, _| {
+                    side(a, p);
+                    if let Some(b) = b {
+                        side(b, &p.seen_from_j(i));
                     }
+                },
+            );
+            self.omega[..n_real]
+                .par_iter_mut()
+                .zip(sums)
+                .enumerate()
+                .for_each(|(i, (om, (wsum, dsum)))| {
+                    // n_i h_i^D = W(0) + h_i^D Σ W_ij: the common 1/h_i^D cancels.
+                    let nsum = w0 + pow_d::<D>(h[i]) * wsum;
+                    *om = if dsum < 0.0 {
+                        (-dsum / (D as f64 * nsum)).max(1e-30)
+                    } else {
+                        1.0
+                    };
                 });
             sys.ghosts.copy_scalar(n_real, &mut self.omega);
         } else {

@@ -2,7 +2,7 @@
 //! linearly corrected velocity gradient, the ideal-h moment, the time-step diagnostics and the
 //! lagged-field bookkeeping (the same conventions as classic SPH, spec §3.1, §5.3).
 
-use crate::engine::{Pair, PairGeometry};
+use crate::engine::{Pair, PairCache, PairGeometry};
 use crate::error::HydroError;
 use crate::formulation::{Derivatives, HydroSystem};
 use crate::material::DensityUpdate;
@@ -155,23 +155,38 @@ pub(crate) fn summation_density<const D: usize, K: Kernel<D>>(
         .iter()
         .map(|(_, _, m)| m.density == DensityUpdate::Summation)
         .collect();
+    // m̂ W of one side, seen from `me` (`p` seen from `me`): the neighbour's mass, or the
+    // particle's own across materials with `fsi` (spec §3.1); W with h_j (scatter) or h_i.
+    let side = |me: usize, p: &Pair<D>| {
+        let m = if fsi && mat[p.j] != mat[me] {
+            mass[me]
+        } else {
+            mass[p.j]
+        };
+        m * if scatter { p.w_j } else { p.w_i }
+    };
+    // A symmetric pass: a pair inside a chunk is visited once and gives both sides (both
+    // kernel values are computed for every visit anyway).
+    let sums = PairCache::default().evaluate_sym(
+        geo,
+        false,
+        (part.len(), sys.n_real),
+        0.0,
+        |i, p, a, b, _| {
+            *a += side(i, p);
+            if let Some(b) = b {
+                *b += side(p.j, &p.seen_from_j(i));
+            }
+        },
+    );
     rho[..sys.n_real]
         .par_iter_mut()
+        .zip(sums)
         .enumerate()
-        .for_each(|(i, r)| {
-            if !summation[mat[i].index()] {
-                return;
+        .for_each(|(i, (r, sum))| {
+            if summation[mat[i].index()] {
+                *r = mass[i] * geo.self_weight(i) + sum;
             }
-            let mut sum = mass[i] * geo.self_weight(i);
-            geo.for_each_pair(i, |p| {
-                let m = if fsi && mat[p.j] != mat[i] {
-                    mass[i]
-                } else {
-                    mass[p.j]
-                };
-                sum += m * if scatter { p.w_j } else { p.w_i };
-            });
-            *r = sum;
         });
 }
 
