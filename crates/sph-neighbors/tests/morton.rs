@@ -8,6 +8,7 @@ use sph_core::Vector;
 use sph_neighbors::cloud::uniform;
 use sph_neighbors::{
     CellList, Domain, NeighborList, NeighborSearch, morton_keys, morton_order, permute,
+    tiled_morton_order,
 };
 
 /// Mean and median of |i − j| over all stored pairs.
@@ -96,5 +97,62 @@ fn morton_z_order_on_a_4x4_grid() {
     assert_eq!(
         perm,
         vec![0, 1, 4, 5, 2, 3, 6, 7, 8, 9, 12, 13, 10, 11, 14, 15]
+    );
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    /// The tiled order is a bijection and deterministic (the same permutation twice), in
+    /// 1, 2 and 3-D, periodic and open, uniform and clustered clouds.
+    #[test]
+    fn tiled_morton_is_a_deterministic_bijection(
+        c1 in case::<1>(200), c2 in case::<2>(300), c3 in case::<3>(300), bits in 0u32..6,
+    ) {
+        fn check<const D: usize>(pos: &[Vector<D>], domain: &Domain<D>, bits: u32)
+            -> Result<(), TestCaseError>
+        where
+            sph_core::Dim<D>: sph_core::Dimension<D>,
+        {
+            let perm = tiled_morton_order(pos, domain, bits).unwrap();
+            let mut seen = vec![false; pos.len()];
+            for &p in &perm {
+                prop_assert!(!seen[p]);
+                seen[p] = true;
+            }
+            prop_assert!(seen.iter().all(|&s| s));
+            prop_assert_eq!(perm, tiled_morton_order(pos, domain, bits).unwrap());
+            Ok(())
+        }
+        check(&c1.pos, &c1.domain, bits)?;
+        check(&c2.pos, &c2.domain, bits)?;
+        check(&c3.pos, &c3.domain, bits)?;
+    }
+}
+
+/// On a 64 × 64 lattice with tiles of 32 × 32 cells, every 1024 consecutive particles are one
+/// 32 × 32 tile (what the symmetric pair passes' chunks rely on), and inside a tile the
+/// particles are in row order: 32 consecutive x, then the next row.
+#[test]
+fn tiled_morton_makes_compact_blocks_in_row_order() {
+    let n = 64;
+    let pos: Vec<Vector<2>> = (0..n * n)
+        .map(|k| Vector::<2>::new((k % n) as f64 + 0.5, (k / n) as f64 + 0.5))
+        .collect();
+    let domain = Domain::periodic(Vector::<2>::zeros(), Vector::<2>::new(n as f64, n as f64));
+    let perm = tiled_morton_order(&pos, &domain, 5).unwrap();
+    let sorted = permute(&pos, &perm);
+    for (b, block) in sorted.chunks(1024).enumerate() {
+        let (x0, y0) = (block[0].x - 0.5, block[0].y - 0.5);
+        for (k, p) in block.iter().enumerate() {
+            assert_eq!(p.x - 0.5, x0 + (k % 32) as f64, "block {b}, entry {k}");
+            assert_eq!(p.y - 0.5, y0 + (k / 32) as f64, "block {b}, entry {k}");
+        }
+    }
+    // The four tiles in Z order: (0,0), (1,0), (0,1), (1,1).
+    let corners: Vec<(f64, f64)> = sorted.chunks(1024).map(|b| (b[0].x, b[0].y)).collect();
+    assert_eq!(
+        corners,
+        vec![(0.5, 0.5), (32.5, 0.5), (0.5, 32.5), (32.5, 32.5)]
     );
 }
