@@ -282,10 +282,10 @@ pub fn par_fill<T: Send, F: Fn(usize) -> T + Sync + Send>(out: &mut [T], f: F) {
 
 /// Real particles per chunk of a symmetric pair pass ([`PairGeometry::for_each_near_sym`]).
 /// Fixed (never derived from the thread count), so results do not depend on it. Pairs inside
-/// a chunk are computed once and pairs across its boundary once from each side; in 2-D a
-/// Morton-ordered chunk of 1024 particles at ~50 neighbours has about a fifth of its pairs
-/// across the boundary, so a pass computes ~60 % of the pair terms a gather does, and 10⁴
-/// particles still make 10 tasks.
+/// a chunk are computed once and pairs across its boundary once from each side. On a 256²
+/// lattice at ~50 neighbours in the builder's tiled Morton order, 90 % of the row entries
+/// within support lie inside their chunk, so a pass computes 55 % of the pair terms a gather
+/// does (docs/performance.md, 2026-12-19); 10⁴ particles still make 10 tasks.
 pub(crate) const SYM_CHUNK: usize = 1024;
 
 /// Per-pair values an evaluation keeps for the compatible-energy pass that follows it (the
