@@ -508,11 +508,13 @@ impl PairCache {
 /// The scene the symmetric-pass tests of every formulation share.
 #[cfg(test)]
 pub(crate) mod test_scene {
-    use crate::formulation::GhostMap;
+    use crate::formulation::{Derivatives, Formulation, GhostMap, HydroSystem, Thermo};
     use crate::material::{Material, Materials};
-    use sph_core::{MaterialId, ParticleInit, Particles, Vector};
+    use crate::viscosity::{AnyViscosity, LimitedMonaghanGingold, MonaghanGingold};
+    use sph_core::{MaterialId, ParticleInit, Particles, Tensor, Vector};
     use sph_eos::GammaLawGas;
-    use sph_neighbors::Domain;
+    use sph_kernels::{Kernel, KernelKind};
+    use sph_neighbors::{CellList, Domain, NeighborList, NeighborSearch};
     use std::sync::Arc;
 
     /// A 2-D scene with every path of the pair loops on: a jittered lattice periodic in x
@@ -586,14 +588,137 @@ pub(crate) mod test_scene {
         let scale = a.clone().fold(0.0_f64, |m, x| m.max(x.abs())).max(1e-300);
         a.zip(b).fold(0.0_f64, |m, (x, y)| m.max((x - y).abs())) / scale
     }
+
+    /// The scene with its sorted neighbour table (support = the kernel's extent × h).
+    pub(crate) struct Built {
+        pub p: Particles<2>,
+        pub n_real: usize,
+        pub ghosts: GhostMap,
+        pub materials: Materials,
+        pub domain: Domain<2>,
+        pub nl: NeighborList,
+    }
+
+    impl Built {
+        pub fn new() -> Self {
+            let (p, n_real, ghosts, materials, domain) = scene();
+            let extent = Kernel::<2>::extent(&KernelKind::WendlandC4);
+            let radii: Vec<f64> = p.h().iter().map(|h| extent * h).collect();
+            let mut nl = CellList::default().build(p.pos(), &radii, &domain).unwrap();
+            nl.sort_rows();
+            Self {
+                p,
+                n_real,
+                ghosts,
+                materials,
+                domain,
+                nl,
+            }
+        }
+
+        pub fn sys(&self) -> HydroSystem<'_, 2> {
+            HydroSystem {
+                particles: &self.p,
+                n_real: self.n_real,
+                ghosts: &self.ghosts,
+                neighbors: &self.nl,
+                domain: &self.domain,
+                materials: &self.materials,
+            }
+        }
+    }
+
+    /// The limited Monaghan–Gingold viscosity with Balsara (the paper's coefficients).
+    pub(crate) fn viscosity() -> AnyViscosity {
+        AnyViscosity::Limited(LimitedMonaghanGingold::new(MonaghanGingold::default(), 2.0))
+    }
+
+    /// (chunk size, pair cache) of the symmetric runs each test compares with the gather
+    /// (chunk size 1); 0 is the default chunk ([`super::SYM_CHUNK`]).
+    pub(crate) const CASES: [(usize, bool); 4] = [(7, false), (100, true), (0, false), (0, true)];
+
+    /// Everything the pair passes produce: the second evaluation's outputs (the first one
+    /// supplies the lagged velocity gradient of the limiter and the Balsara switch) and the
+    /// compatible du/dt after it.
+    pub(crate) fn passes<F: Formulation<2>>(b: &Built, f: &mut F) -> (Derivatives<2>, Vec<f64>) {
+        let sys = b.sys();
+        let (p, n_real) = (&b.p, b.n_real);
+        let mut rho = p.rho().to_vec();
+        f.pre_step(&sys, &mut rho).unwrap();
+        let mut thermo = Thermo::default();
+        f.update_aux(&sys, &mut thermo).unwrap();
+        let mut out = Derivatives::zeros(n_real);
+        f.evaluate(&sys, &thermo, &mut out).unwrap();
+        f.evaluate(&sys, &thermo, &mut out).unwrap();
+        let v_half: Vec<Vector<2>> = (0..p.len())
+            .map(|k| p.vel()[k] + out.dvdt[k.min(n_real - 1)] * 1e-3)
+            .collect();
+        // du/dt of every particle, the ghosts' copied from their owners (what the
+        // integrator hands over).
+        let mut dudt0 = out.dudt.clone();
+        dudt0.resize(p.len(), 0.0);
+        b.ghosts.copy_scalar(n_real, &mut dudt0);
+        let mut du = vec![0.0; n_real];
+        f.compatible_dudt(&sys, &thermo, &v_half, &dudt0, &mut du);
+        (out, du)
+    }
+
+    /// `run(chunk, cache)` (the pair passes of one formulation) for each of [`CASES`] against
+    /// `run(1, false)`, the gather, with [`assert_matches`].
+    pub(crate) fn check_against_gather(
+        label: &str,
+        run: impl Fn(usize, bool) -> (Derivatives<2>, Vec<f64>),
+    ) {
+        let gather = run(1, false);
+        for (chunk, cache) in CASES {
+            let l = format!("{label}, chunk {chunk}, cache {cache}");
+            assert_matches(&l, &gather, &run(chunk, cache));
+        }
+    }
+
+    /// The symmetric passes give what the gather gives, up to the order of each particle's
+    /// sum: every output within 1e-12 of its field's largest value (the sums have ~60 terms
+    /// of round-off 1e-16 each, and in a near-lattice the forces cancel to ~1e-3 of their
+    /// terms; a pair missed, counted twice or given the wrong sign on j's side is off by
+    /// ~1e-2). The maximum viscous pressure depends on the first evaluation's velocity
+    /// gradient, whose sums round differently, so it too is compared to round-off; |v_ij|
+    /// reads no sum and must be equal. Also checks that the scene exercises the viscosity
+    /// and the compatible split.
+    pub(crate) fn assert_matches(
+        label: &str,
+        (g, du_g): &(Derivatives<2>, Vec<f64>),
+        (s, du_s): &(Derivatives<2>, Vec<f64>),
+    ) {
+        let v = |x: &[Vector<2>]| x.iter().flat_map(|y| y.iter().copied()).collect::<Vec<_>>();
+        let t = |x: &[Tensor<2>]| x.iter().flat_map(|y| y.iter().copied()).collect::<Vec<_>>();
+        let checks = [
+            ("dv/dt", v(&g.dvdt), v(&s.dvdt)),
+            ("du/dt", g.dudt.clone(), s.dudt.clone()),
+            ("drho/dt", g.drhodt.clone(), s.drhodt.clone()),
+            ("dx/dt", v(&g.dxdt), v(&s.dxdt)),
+            ("grad v", t(&g.grad_v), t(&s.grad_v)),
+            ("h ideal", g.h_ideal.clone(), s.h_ideal.clone()),
+            ("max Q", g.max_q.clone(), s.max_q.clone()),
+            ("compatible du/dt", du_g.clone(), du_s.clone()),
+        ];
+        for (what, a, b) in checks {
+            let d = rel_diff(a.iter().copied(), b.iter().copied());
+            assert!(d < 1e-12, "{label}: {what} differs by {d:e}");
+        }
+        assert_eq!(g.max_vij, s.max_vij, "{label}");
+        assert!(g.max_q.iter().any(|&q| q > 0.0), "{label}: no viscosity");
+        assert!(
+            du_g.iter().any(|&d| d != 0.0),
+            "{label}: no compatible work"
+        );
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::test_scene::scene;
+    use crate::engine::test_scene::Built;
     use sph_kernels::KernelKind;
-    use sph_neighbors::{CellList, NeighborSearch};
 
     /// A symmetric evaluation in pieces hands over the same accumulators, and leaves the same
     /// cache, as one over all particles, for any piece size (including ones that are not
@@ -601,25 +726,11 @@ mod tests {
     /// particle the same pair sums as the gather (chunk 1) up to the order of the sum.
     #[test]
     fn symmetric_evaluation_in_pieces_and_chunks() {
-        let (p, n_real, ghosts, materials, domain) = scene();
+        let b = Built::new();
+        let sys = b.sys();
         let kernel = KernelKind::WendlandC4;
-        let radii: Vec<f64> = p
-            .h()
-            .iter()
-            .map(|h| Kernel::<2>::extent(&kernel) * h)
-            .collect();
-        let mut nl = CellList::default().build(p.pos(), &radii, &domain).unwrap();
-        nl.sort_rows();
-        let sys = crate::HydroSystem {
-            particles: &p,
-            n_real,
-            ghosts: &ghosts,
-            neighbors: &nl,
-            domain: &domain,
-            materials: &materials,
-        };
         let geo = PairGeometry::of(&sys, &kernel);
-        let n = p.len();
+        let (n, n_real) = (b.p.len(), b.n_real);
         // (pairs seen, Σ w_i, Σ r_ij) per particle; each pair caches (j, w_i).
         type A = (usize, f64, Vector<2>);
         let visit =

@@ -1038,133 +1038,29 @@ pub fn particle_dt_vote<const D: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::SYM_CHUNK;
-    use crate::engine::test_scene::{rel_diff, scene};
-    use crate::viscosity::{AnyViscosity, LimitedMonaghanGingold, MonaghanGingold};
+    use crate::engine::test_scene::{Built, check_against_gather, passes, viscosity};
     use sph_kernels::KernelKind;
-    use sph_neighbors::{CellList, NeighborSearch};
 
-    /// Everything the two pair passes produce for chunk size `chunk`: the second
-    /// evaluation's outputs (the first one supplies the lagged velocity gradient of the
-    /// limiter and the Balsara switch) and the compatible du/dt after it.
-    fn passes(chunk: usize, cache: bool) -> (Derivatives<2>, Vec<f64>) {
-        let (p, n_real, ghosts, materials, domain) = scene();
-        let kernel = KernelKind::WendlandC4;
-        let radii: Vec<f64> = p
-            .h()
-            .iter()
-            .map(|h| Kernel::<2>::extent(&kernel) * h)
-            .collect();
-        let mut nl = CellList::default().build(p.pos(), &radii, &domain).unwrap();
-        nl.sort_rows();
-        let sys = HydroSystem {
-            particles: &p,
-            n_real,
-            ghosts: &ghosts,
-            neighbors: &nl,
-            domain: &domain,
-            materials: &materials,
-        };
-        let visc =
-            AnyViscosity::Limited(LimitedMonaghanGingold::new(MonaghanGingold::default(), 2.0));
+    fn run(b: &Built, chunk: usize, cache: bool) -> (Derivatives<2>, Vec<f64>) {
         let config = SphConfig {
             xsph: 0.5,
             pair_cache: cache,
             ..SphConfig::default()
         };
-        let mut f = ClassicSph::new(kernel, visc, config);
-        f.chunk = chunk;
-        let mut rho = p.rho().to_vec();
-        f.pre_step(&sys, &mut rho).unwrap();
-        let mut thermo = Thermo::default();
-        f.update_aux(&sys, &mut thermo).unwrap();
-        let mut out = Derivatives::zeros(n_real);
-        f.evaluate(&sys, &thermo, &mut out).unwrap();
-        f.evaluate(&sys, &thermo, &mut out).unwrap();
-        let v_half: Vec<Vector<2>> = (0..p.len())
-            .map(|k| p.vel()[k] + out.dvdt[k.min(n_real - 1)] * 1e-3)
-            .collect();
-        // du/dt of every particle, the ghosts' copied from their owners (what the
-        // integrator hands over).
-        let mut dudt0 = out.dudt.clone();
-        dudt0.resize(p.len(), 0.0);
-        ghosts.copy_scalar(n_real, &mut dudt0);
-        let mut du = vec![0.0; n_real];
-        f.compatible_dudt(&sys, &thermo, &v_half, &dudt0, &mut du);
-        (out, du)
+        let mut f = ClassicSph::new(KernelKind::WendlandC4, viscosity(), config);
+        if chunk > 0 {
+            f.chunk = chunk;
+        }
+        passes(b, &mut f)
     }
 
     /// With chunks of one particle every pair is visited from both ends, one side each: the
     /// gather loop every formulation started from. Larger chunks visit pairs inside a chunk
-    /// once and give j its side from i's visit. Both must give the same derivatives and the
-    /// same compatible du/dt, up to the order of each particle's sum: 1e-12 of each field's
-    /// largest value (the sums have ~60 terms of round-off 1e-16 each, and in a near-lattice
-    /// the forces cancel to ~1e-3 of their terms). A pair missed, counted twice or given the
-    /// wrong sign on j's side would be off by ~1e-2.
+    /// once and give j its side from i's visit; both must agree (tolerances in
+    /// `assert_matches`). XSPH is on so that its sums are checked too.
     #[test]
     fn symmetric_passes_equal_the_gather() {
-        let (gather, du_gather) = passes(1, false);
-        for (chunk, cache) in [
-            (7, false),
-            (100, true),
-            (SYM_CHUNK, false),
-            (SYM_CHUNK, true),
-        ] {
-            let (sym, du_sym) = passes(chunk, cache);
-            let checks = [
-                (
-                    "dv/dt",
-                    rel_diff(
-                        gather.dvdt.iter().flat_map(|v| v.iter().copied()),
-                        sym.dvdt.iter().flat_map(|v| v.iter().copied()),
-                    ),
-                ),
-                (
-                    "du/dt",
-                    rel_diff(gather.dudt.iter().copied(), sym.dudt.iter().copied()),
-                ),
-                (
-                    "grad v",
-                    rel_diff(
-                        gather.grad_v.iter().flat_map(|v| v.iter().copied()),
-                        sym.grad_v.iter().flat_map(|v| v.iter().copied()),
-                    ),
-                ),
-                (
-                    "drho/dt",
-                    rel_diff(gather.drhodt.iter().copied(), sym.drhodt.iter().copied()),
-                ),
-                (
-                    "h ideal",
-                    rel_diff(gather.h_ideal.iter().copied(), sym.h_ideal.iter().copied()),
-                ),
-                (
-                    "dx/dt",
-                    rel_diff(
-                        gather.dxdt.iter().flat_map(|v| v.iter().copied()),
-                        sym.dxdt.iter().flat_map(|v| v.iter().copied()),
-                    ),
-                ),
-                (
-                    "compatible du/dt",
-                    rel_diff(du_gather.iter().copied(), du_sym.iter().copied()),
-                ),
-            ];
-            for (what, d) in checks {
-                assert!(
-                    d < 1e-12,
-                    "chunk {chunk}, cache {cache}: {what} differs by {d:e}"
-                );
-            }
-            // A maximum does not depend on the order, but the viscous pressure does on the
-            // first evaluation's velocity gradient (the limiter's lagged input), whose sums
-            // round differently: equal to round-off, not bitwise. |v_ij| reads no sum.
-            let dq = rel_diff(gather.max_q.iter().copied(), sym.max_q.iter().copied());
-            assert!(dq < 1e-12, "chunk {chunk}: max Q differs by {dq:e}");
-            assert_eq!(gather.max_vij, sym.max_vij, "chunk {chunk}");
-        }
-        // The scene really exercises the viscosity and the compatible split.
-        assert!(gather.max_q.iter().any(|&q| q > 0.0));
-        assert!(du_gather.iter().any(|&d| d != 0.0));
+        let b = Built::new();
+        check_against_gather("sph", |chunk, cache| run(&b, chunk, cache));
     }
 }

@@ -38,6 +38,28 @@ fn bits_per_axis(d: usize) -> u32 {
     }
 }
 
+/// Per axis, the lower end and the extent the keys quantise on: the box along periodic axes,
+/// the particles' bounding box along open ones (lower end 0 and extent 0 where there are none,
+/// or where the extent is not finite).
+fn spans<const D: usize>(pos: &[Vector<D>], domain: &Domain<D>) -> ([f64; D], [f64; D]) {
+    let mut lo = [0.0; D];
+    let mut ext = [0.0; D];
+    for a in 0..D {
+        let (mn, mx) = if domain.periodic[a] {
+            (domain.lo[a], domain.hi[a])
+        } else {
+            pos.iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(mn, mx), p| {
+                    (mn.min(p[a]), mx.max(p[a]))
+                })
+        };
+        lo[a] = if mn.is_finite() { mn } else { 0.0 };
+        let e = mx - mn;
+        ext[a] = if e.is_finite() && e > 0.0 { e } else { 0.0 };
+    }
+    (lo, ext)
+}
+
 /// Morton key of every particle: each coordinate is quantised on the box (periodic axes) or on
 /// the particles' bounding box (open axes) and the bits are interleaved, axis 0 lowest.
 pub fn morton_keys<const D: usize>(
@@ -50,25 +72,8 @@ where
     domain.validate(pos, None)?;
     let bits = bits_per_axis(D);
     let cells = ((1u64 << bits) - 1) as f64;
-    let mut lo = [0.0; D];
-    let mut scale = [0.0; D];
-    for a in 0..D {
-        let (mn, mx) = if domain.periodic[a] {
-            (domain.lo[a], domain.hi[a])
-        } else {
-            pos.iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(mn, mx), p| {
-                    (mn.min(p[a]), mx.max(p[a]))
-                })
-        };
-        lo[a] = if mn.is_finite() { mn } else { 0.0 };
-        let ext = mx - mn;
-        scale[a] = if ext.is_finite() && ext > 0.0 {
-            cells / ext
-        } else {
-            0.0
-        };
-    }
+    let (lo, ext) = spans(pos, domain);
+    let scale = ext.map(|e| if e > 0.0 { cells / e } else { 0.0 });
     Ok(pos
         .par_iter()
         .map(|p| {
@@ -159,20 +164,7 @@ where
 {
     domain.validate(pos, None)?;
     let n = pos.len().max(1) as f64;
-    let mut lo = [0.0; D];
-    let mut ext = [0.0; D];
-    for a in 0..D {
-        let (mn, mx) = if domain.periodic[a] {
-            (domain.lo[a], domain.hi[a])
-        } else {
-            pos.iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(mn, mx), p| {
-                    (mn.min(p[a]), mx.max(p[a]))
-                })
-        };
-        lo[a] = if mn.is_finite() { mn } else { 0.0 };
-        ext[a] = if (mx - mn).is_finite() { mx - mn } else { 0.0 };
-    }
+    let (lo, ext) = spans(pos, domain);
     // Mean spacing over the axes with extent (a flat axis has one cell).
     let live: Vec<f64> = ext.iter().copied().filter(|&e| e > 0.0).collect();
     let volume: f64 = live.iter().product();

@@ -1394,97 +1394,39 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::test_scene::{rel_diff, scene};
-    use crate::viscosity::{AnyViscosity, LimitedMonaghanGingold, MonaghanGingold};
+    use crate::engine::test_scene::{Built, check_against_gather, passes, viscosity};
     use sph_kernels::KernelKind;
-    use sph_neighbors::{CellList, NeighborSearch};
 
-    /// The second evaluation's outputs and the compatible du/dt after it, for chunk size
-    /// `chunk` of the symmetric passes (as classic SPH's test), with preset `config`.
-    fn passes(config: &FsisphConfig, chunk: usize, cache: bool) -> (Derivatives<2>, Vec<f64>) {
-        let (p, n_real, ghosts, materials, domain) = scene();
-        let kernel = KernelKind::WendlandC4;
-        let radii: Vec<f64> = p
-            .h()
-            .iter()
-            .map(|h| Kernel::<2>::extent(&kernel) * h)
-            .collect();
-        let mut nl = CellList::default().build(p.pos(), &radii, &domain).unwrap();
-        nl.sort_rows();
-        let sys = HydroSystem {
-            particles: &p,
-            n_real,
-            ghosts: &ghosts,
-            neighbors: &nl,
-            domain: &domain,
-            materials: &materials,
-        };
-        let visc =
-            AnyViscosity::Limited(LimitedMonaghanGingold::new(MonaghanGingold::default(), 2.0));
+    fn run(
+        b: &Built,
+        config: &FsisphConfig,
+        chunk: usize,
+        cache: bool,
+    ) -> (Derivatives<2>, Vec<f64>) {
         let config = FsisphConfig {
             pair_cache: cache,
             ..config.clone()
         };
-        let mut f = Fsisph::new(kernel, visc, config).unwrap();
+        let mut f = Fsisph::new(KernelKind::WendlandC4, viscosity(), config).unwrap();
         f.cache.chunk = chunk;
         f.set_step_hint(1e-3);
-        let mut rho = p.rho().to_vec();
-        f.pre_step(&sys, &mut rho).unwrap();
-        let mut thermo = Thermo::default();
-        f.update_aux(&sys, &mut thermo).unwrap();
-        let mut out = Derivatives::zeros(n_real);
-        f.evaluate(&sys, &thermo, &mut out).unwrap();
-        f.evaluate(&sys, &thermo, &mut out).unwrap();
-        let v_half: Vec<Vector<2>> = (0..p.len())
-            .map(|k| p.vel()[k] + out.dvdt[k.min(n_real - 1)] * 1e-3)
-            .collect();
-        let mut dudt0 = out.dudt.clone();
-        dudt0.resize(p.len(), 0.0);
-        ghosts.copy_scalar(n_real, &mut dudt0);
-        let mut du = vec![0.0; n_real];
-        f.compatible_dudt(&sys, &thermo, &v_half, &dudt0, &mut du);
-        (out, du)
+        passes(b, &mut f)
     }
 
     /// Chunks of one particle make the symmetric passes a gather; larger chunks compute a
     /// pair inside a chunk once and give j its side (accelerations, works, interface
     /// velocities, diffusion, normals, the compatible split) from i's visit. Both presets
     /// (the paper's half-step velocity and f_ij partition; the HLLC state with the linear
-    /// correction and the defect split), two materials so the interface paths run. Equal up
-    /// to the order of each particle's sum: 1e-12 of each field's largest value (as classic
-    /// SPH's test; a pair missed or j's side wrong is off by ~1e-2).
+    /// correction and the defect split), two materials so the interface paths run
+    /// (tolerances in `assert_matches`).
     #[test]
     fn symmetric_passes_equal_the_gather() {
+        let b = Built::new();
         for (name, config) in [
             ("fsisph-paper", FsisphConfig::paper()),
             ("fsisph-hllc", FsisphConfig::hllc()),
         ] {
-            let (gather, du_gather) = passes(&config, 1, false);
-            for (chunk, cache) in [(7, false), (100, true), (0, false), (0, true)] {
-                let (sym, du_sym) = passes(&config, chunk, cache);
-                let flat =
-                    |v: &[Vector<2>]| v.iter().flat_map(|x| x.iter().copied()).collect::<Vec<_>>();
-                let flat_t =
-                    |v: &[Tensor<2>]| v.iter().flat_map(|x| x.iter().copied()).collect::<Vec<_>>();
-                let checks = [
-                    ("dv/dt", flat(&gather.dvdt), flat(&sym.dvdt)),
-                    ("du/dt", gather.dudt.clone(), sym.dudt.clone()),
-                    ("drho/dt", gather.drhodt.clone(), sym.drhodt.clone()),
-                    ("grad v", flat_t(&gather.grad_v), flat_t(&sym.grad_v)),
-                    ("h ideal", gather.h_ideal.clone(), sym.h_ideal.clone()),
-                    ("max Q", gather.max_q.clone(), sym.max_q.clone()),
-                    ("compatible du/dt", du_gather.clone(), du_sym.clone()),
-                ];
-                for (what, a, b) in checks {
-                    let d = rel_diff(a.iter().copied(), b.iter().copied());
-                    assert!(
-                        d < 1e-12,
-                        "{name}, chunk {chunk}, cache {cache}: {what} differs by {d:e}"
-                    );
-                }
-            }
-            assert!(gather.max_q.iter().any(|&q| q > 0.0), "{name}");
-            assert!(du_gather.iter().any(|&d| d != 0.0), "{name}");
+            check_against_gather(name, |chunk, cache| run(&b, &config, chunk, cache));
         }
     }
 }
