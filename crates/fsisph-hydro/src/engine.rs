@@ -337,6 +337,16 @@ impl PairCache {
             + self.blocks.capacity() * std::mem::size_of::<Vec<f64>>()
     }
 
+    /// An empty cache whose symmetric passes use chunks of `chunk` particles (0: the default
+    /// [`SYM_CHUNK`]); a formulation's passes without a cache of their own take one with the
+    /// formulation's chunk size, so that a test's chunk size reaches every pass.
+    pub fn with_chunk(chunk: usize) -> Self {
+        Self {
+            chunk,
+            ..Self::default()
+        }
+    }
+
     /// Real particles per chunk of the symmetric passes.
     fn sym_chunk(&self) -> usize {
         if self.chunk == 0 {
@@ -640,7 +650,7 @@ pub(crate) mod test_scene {
     /// Everything the pair passes produce: the second evaluation's outputs (the first one
     /// supplies the lagged velocity gradient of the limiter and the Balsara switch) and the
     /// compatible du/dt after it.
-    pub(crate) fn passes<F: Formulation<2>>(b: &Built, f: &mut F) -> (Derivatives<2>, Vec<f64>) {
+    pub(crate) fn passes<F: Formulation<2>>(b: &Built, f: &mut F) -> Passes {
         let sys = b.sys();
         let (p, n_real) = (&b.p, b.n_real);
         let mut rho = p.rho().to_vec();
@@ -660,15 +670,19 @@ pub(crate) mod test_scene {
         b.ghosts.copy_scalar(n_real, &mut dudt0);
         let mut du = vec![0.0; n_real];
         f.compatible_dudt(&sys, &thermo, &v_half, &dudt0, &mut du);
-        (out, du)
+        Passes { out, du, rho }
+    }
+
+    /// What [`passes`] returns: the derivatives, the compatible du/dt and the summed density.
+    pub(crate) struct Passes {
+        pub out: Derivatives<2>,
+        pub du: Vec<f64>,
+        pub rho: Vec<f64>,
     }
 
     /// `run(chunk, cache)` (the pair passes of one formulation) for each of [`CASES`] against
     /// `run(1, false)`, the gather, with [`assert_matches`].
-    pub(crate) fn check_against_gather(
-        label: &str,
-        run: impl Fn(usize, bool) -> (Derivatives<2>, Vec<f64>),
-    ) {
+    pub(crate) fn check_against_gather(label: &str, run: impl Fn(usize, bool) -> Passes) {
         let gather = run(1, false);
         for (chunk, cache) in CASES {
             let l = format!("{label}, chunk {chunk}, cache {cache}");
@@ -684,11 +698,8 @@ pub(crate) mod test_scene {
     /// gradient, whose sums round differently, so it too is compared to round-off; |v_ij|
     /// reads no sum and must be equal. Also checks that the scene exercises the viscosity
     /// and the compatible split.
-    pub(crate) fn assert_matches(
-        label: &str,
-        (g, du_g): &(Derivatives<2>, Vec<f64>),
-        (s, du_s): &(Derivatives<2>, Vec<f64>),
-    ) {
+    pub(crate) fn assert_matches(label: &str, gather: &Passes, sym: &Passes) {
+        let (g, du_g, s, du_s) = (&gather.out, &gather.du, &sym.out, &sym.du);
         let v = |x: &[Vector<2>]| x.iter().flat_map(|y| y.iter().copied()).collect::<Vec<_>>();
         let t = |x: &[Tensor<2>]| x.iter().flat_map(|y| y.iter().copied()).collect::<Vec<_>>();
         let checks = [
@@ -700,6 +711,7 @@ pub(crate) mod test_scene {
             ("h ideal", g.h_ideal.clone(), s.h_ideal.clone()),
             ("max Q", g.max_q.clone(), s.max_q.clone()),
             ("compatible du/dt", du_g.clone(), du_s.clone()),
+            ("summed density", gather.rho.clone(), sym.rho.clone()),
         ];
         for (what, a, b) in checks {
             let d = rel_diff(a.iter().copied(), b.iter().copied());

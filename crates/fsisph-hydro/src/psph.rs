@@ -251,6 +251,7 @@ where
             &PairGeometry::of(sys, &self.kernel),
             false,
             scatter,
+            self.cache.chunk,
             rho,
         );
         Ok(())
@@ -286,7 +287,7 @@ where
             acc[2] += p.w_i;
             acc[3] += qw;
         };
-        let raw = PairCache::default().evaluate_sym(
+        let raw = PairCache::with_chunk(self.cache.chunk).evaluate_sym(
             &geo,
             false,
             (n, n_real),
@@ -525,10 +526,10 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::test_scene::{Built, check_against_gather, passes, viscosity};
+    use crate::engine::test_scene::{Built, Passes, check_against_gather, passes, viscosity};
     use sph_kernels::KernelKind;
 
-    fn run(b: &Built, chunk: usize, cache: bool) -> (Derivatives<2>, Vec<f64>) {
+    fn run(b: &Built, chunk: usize, cache: bool) -> Passes {
         let config = PsphConfig {
             pair_cache: cache,
             ..PsphConfig::default()

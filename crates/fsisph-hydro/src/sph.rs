@@ -493,6 +493,7 @@ where
             &geo,
             self.config.own_mass_across_materials,
             self.config.density_sum == DensitySum::Scatter,
+            self.chunk,
             rho,
         );
         Ok(())
@@ -529,7 +530,7 @@ where
                 acc.0 += p.w_i;
                 acc.1 += p.q_i * p.dwdq_i;
             };
-            let sums = crate::engine::PairCache::default().evaluate_sym(
+            let sums = crate::engine::PairCache::with_chunk(self.chunk).evaluate_sym(
                 &geo,
                 false,
                 (n, n_real),
@@ -1038,10 +1039,10 @@ pub fn particle_dt_vote<const D: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::test_scene::{Built, check_against_gather, passes, viscosity};
+    use crate::engine::test_scene::{Built, Passes, check_against_gather, passes, viscosity};
     use sph_kernels::KernelKind;
 
-    fn run(b: &Built, chunk: usize, cache: bool) -> (Derivatives<2>, Vec<f64>) {
+    fn run(b: &Built, chunk: usize, cache: bool) -> Passes {
         let config = SphConfig {
             xsph: 0.5,
             pair_cache: cache,

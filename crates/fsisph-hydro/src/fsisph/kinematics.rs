@@ -146,6 +146,7 @@ pub(crate) fn summation_density<const D: usize, K: Kernel<D>>(
     geo: &PairGeometry<'_, D, K>,
     fsi: bool,
     scatter: bool,
+    chunk: usize,
     rho: &mut [f64],
 ) {
     let part = sys.particles;
@@ -167,7 +168,7 @@ pub(crate) fn summation_density<const D: usize, K: Kernel<D>>(
     };
     // A symmetric pass: a pair inside a chunk is visited once and gives both sides (both
     // kernel values are computed for every visit anyway).
-    let sums = PairCache::default().evaluate_sym(
+    let sums = PairCache::with_chunk(chunk).evaluate_sym(
         geo,
         false,
         (part.len(), sys.n_real),

@@ -546,16 +546,27 @@ where
         let n_real = sys.n_real;
         // The last evaluation's storage is reused: every entry is overwritten below.
         corr.resize(sys.particles.len(), Tensor::<D>::identity());
+        // (M̃, neighbour count) of one side, seen from that side, in a symmetric pass.
+        let side = |acc: &mut (Tensor<D>, usize), p: &Pair<D>| {
+            acc.0 -= (p.r_ij * p.grad_i.transpose()) * (mass[p.j] / rho[p.j]);
+            acc.1 += 1;
+        };
+        let sums = PairCache::with_chunk(self.cache.chunk).evaluate_sym(
+            geo,
+            false,
+            (sys.particles.len(), n_real),
+            (Tensor::<D>::zeros(), 0usize),
+            |i, p, a, b, _| {
+                side(a, p);
+                if let Some(b) = b {
+                    side(b, &p.seen_from_j(i));
+                }
+            },
+        );
         corr[..n_real]
             .par_iter_mut()
-            .enumerate()
-            .for_each(|(i, c)| {
-                let mut m = Tensor::<D>::zeros();
-                let mut n_nb = 0usize;
-                geo.for_each_pair(i, |p| {
-                    m -= (p.r_ij * p.grad_i.transpose()) * (mass[p.j] / rho[p.j]);
-                    n_nb += 1;
-                });
+            .zip(sums)
+            .for_each(|(c, (m, n_nb))| {
                 let id = Tensor::<D>::identity();
                 *c = if n_nb > (1 << D) && Dim::<D>::determinant(&m) > 1e-2 {
                     Dim::<D>::inverse(&m).map_or(id, |mi| mi.transpose())
@@ -891,7 +902,8 @@ where
     /// FSI summation density (spec §1.8) for materials with summation density: neighbours of
     /// another material count with i's own mass; continuity materials keep their ρ.
     fn pre_step(&mut self, sys: &HydroSystem<'_, D>, rho: &mut [f64]) -> Result<(), HydroError> {
-        summation_density(sys, &PairGeometry::of(sys, &self.kernel), true, false, rho);
+        let geo = PairGeometry::of(sys, &self.kernel);
+        summation_density(sys, &geo, true, false, self.cache.chunk, rho);
         Ok(())
     }
 
@@ -1394,15 +1406,10 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::test_scene::{Built, check_against_gather, passes, viscosity};
+    use crate::engine::test_scene::{Built, Passes, check_against_gather, passes, viscosity};
     use sph_kernels::KernelKind;
 
-    fn run(
-        b: &Built,
-        config: &FsisphConfig,
-        chunk: usize,
-        cache: bool,
-    ) -> (Derivatives<2>, Vec<f64>) {
+    fn run(b: &Built, config: &FsisphConfig, chunk: usize, cache: bool) -> Passes {
         let config = FsisphConfig {
             pair_cache: cache,
             ..config.clone()
