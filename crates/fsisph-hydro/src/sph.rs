@@ -42,9 +42,10 @@ pub struct SphConfig {
     pub smoothing: SmoothingConfig,
     /// Keep each pair's scalar s_ij (Δ_ij = s_ij r_ij) from the evaluation for the
     /// compatible-energy pass instead of recomputing the kernel and viscosity there: the same
-    /// bits either way, about a third less work per RK2 step, but 8 bytes per pair within
-    /// support (~400 bytes per particle at 50 neighbours), which takes a 2-D run past 1 KB
-    /// per particle. Off by default.
+    /// bits either way, about a quarter less time per RK2 step (2-D 256², 1 thread, 2026-12-19:
+    /// 3.36 → 2.56 CPU-µs per particle-step), but 8 bytes per computed pair (a pair inside a
+    /// chunk once: 256 bytes per particle at ~50 neighbours), which takes a 2-D run to
+    /// 1 076 bytes per particle in arrays, past the 1 KB target. Off by default.
     #[serde(default)]
     pub pair_cache: bool,
     /// Count neighbours of another material in the density sum with i's own mass (the
@@ -68,10 +69,8 @@ impl Default for SphConfig {
     }
 }
 
-/// Particles per block of the pair loops. A rayon task handles one block; blocks are fixed by
-/// the particle count alone and each particle sums its pairs in row order, so no result depends
-/// on the number of threads. 128 particles give a few hundred tasks at 10⁴–10⁶ particles:
-/// enough to balance two or more threads, few enough that task overhead is invisible.
+/// Smallest number of particles per rayon task of the per-particle time-step vote (the pair
+/// passes use the engine's fixed chunks instead).
 const BLOCK: usize = 128;
 
 /// Classic SPH over kernel `K` and viscosity `Q`, monomorphised so the physics inlines into
@@ -135,8 +134,9 @@ impl Fields {
 /// *bitwise* the pair accelerations of that evaluation (Owen 2014) without recomputing the
 /// kernel, the viscosity and its limiter for every pair a second time.
 ///
-/// One vector per [`BLOCK`] of real particles, holding s_ij for every pair within support
-/// (|r_ij| < max(R_i, R_j)), particle after particle, each in row order. The rows are sorted
+/// One vector per chunk of the symmetric passes, holding s_ij for every pair within support
+/// (|r_ij| < max(R_i, R_j)) in visiting order ([`PairGeometry::for_each_near_sym`]: a pair
+/// inside the chunk once, from its lower index). The rows are sorted
 /// ascending after every neighbour build, so which pairs are within support and in which order
 /// depends only on the positions and smoothing lengths, not on when the (skin) table was
 /// built. The formulation contract (the compatible pass runs at the evaluation's positions)

@@ -153,7 +153,7 @@ impl<const D: usize> PairCore<D> {
     }
 }
 
-/// Particles per chunk of the force loop's accumulators (`PairCache::evaluate_chunked`):
+/// Particles per chunk of the force loop's accumulators (`PairCache::evaluate_sym_chunked`):
 /// at ~0.5 KB per accumulator in 3-D about 16 MB in flight, against 0.5 GB at 1e6
 /// particles if all existed at once; large enough that a chunk's parallel loop amortises
 /// its fork and join.
