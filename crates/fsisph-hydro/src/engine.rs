@@ -280,6 +280,26 @@ pub fn par_fill<T: Send, F: Fn(usize) -> T + Sync + Send>(out: &mut [T], f: F) {
     out.par_iter_mut().enumerate().for_each(|(i, o)| *o = f(i));
 }
 
+/// Per-particle sums over the pairs within support, `side(acc_i, i, pair seen from i)` for each,
+/// in a symmetric pass without a cache (chunks of `chunk` real particles, 0 for
+/// [`SYM_CHUNK`]): a pair inside a chunk is visited once and also gives j
+/// `side(acc_j, j, pair seen from j)` ([`Pair::seen_from_j`]). What the summations (density,
+/// grad-h, P̄, the correction matrices) share.
+pub(crate) fn pair_sums<const D: usize, K: Kernel<D>, A: Clone + Send + Sync>(
+    geo: &PairGeometry<'_, D, K>,
+    chunk: usize,
+    shape: (usize, usize),
+    zero: A,
+    side: impl Fn(&mut A, usize, &Pair<D>) + Sync,
+) -> Vec<A> {
+    PairCache::with_chunk(chunk).evaluate_sym(geo, false, shape, zero, |i, p, a, b, _| {
+        side(a, i, p);
+        if let Some(b) = b {
+            side(b, p.j, &p.seen_from_j(i));
+        }
+    })
+}
+
 /// Real particles per chunk of a symmetric pair pass ([`PairGeometry::for_each_near_sym`]).
 /// Fixed (never derived from the thread count), so results do not depend on it. Pairs inside
 /// a chunk are computed once and pairs across its boundary once from each side. On a 256²

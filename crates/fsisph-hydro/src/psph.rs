@@ -11,7 +11,7 @@
 //! Continuity, the velocity gradient, the ideal-h update and the time-step vote are shared
 //! with classic SPH ([`crate::fsisph::kinematics`]).
 
-use crate::engine::{Pair, PairCache, PairGeometry, pow_d};
+use crate::engine::{Pair, PairCache, PairGeometry, pair_sums, pow_d};
 use crate::error::HydroError;
 use crate::formulation::{Derivatives, DtVote, Formulation, HydroSystem, Thermo, owen_weight};
 use crate::fsisph::kinematics::{
@@ -279,24 +279,18 @@ where
         // particle: no division per pair.
         // Σ x_j W, Σ x_j q w', Σ W, Σ q w' of one side, seen from `me`, in a symmetric pass
         // (a pair inside a chunk visited once; both sides' kernel values come with it).
-        let side = |acc: &mut [f64; 4], p: &Pair<D>| {
-            let qw = p.q_i * p.dwdq_i;
-            let x_j = gm1[mat[p.j].index()] * mass[p.j] * u[p.j];
-            acc[0] += x_j * p.w_i;
-            acc[1] += x_j * qw;
-            acc[2] += p.w_i;
-            acc[3] += qw;
-        };
-        let raw = PairCache::with_chunk(self.cache.chunk).evaluate_sym(
+        let raw = pair_sums(
             &geo,
-            false,
+            self.cache.chunk,
             (n, n_real),
             [0.0; 4],
-            |i, p, a, b, _| {
-                side(a, p);
-                if let Some(b) = b {
-                    side(b, &p.seen_from_j(i));
-                }
+            |acc, _, p| {
+                let qw = p.q_i * p.dwdq_i;
+                let x_j = gm1[mat[p.j].index()] * mass[p.j] * u[p.j];
+                acc[0] += x_j * p.w_i;
+                acc[1] += x_j * qw;
+                acc[2] += p.w_i;
+                acc[3] += qw;
             },
         );
         let sums: Vec<(f64, f64)> = raw

@@ -3,7 +3,7 @@
 //! continuity and the viscosity limiter. XSPH is off by default (the paper's comparison runs
 //! all use XSPH = false; spec §9 note 4).
 
-use crate::engine::{Pair, PairGeometry, kernel_side, par_fill, pow_d};
+use crate::engine::{PairGeometry, kernel_side, pair_sums, par_fill, pow_d};
 use crate::error::HydroError;
 use crate::formulation::{Derivatives, DtVote, Formulation, HydroSystem, Thermo, owen_weight};
 use crate::material::evaluate_eos;
@@ -526,22 +526,10 @@ where
             let h = sys.particles.h();
             // (Σ_j W(r_ij, h_i), Σ_j q_i w'(q_i)) in a symmetric pass; beyond i's support
             // both terms are exactly 0, so pairs within j's support only add nothing.
-            let side = |acc: &mut (f64, f64), p: &Pair<D>| {
+            let sums = pair_sums(&geo, self.chunk, (n, n_real), (0.0, 0.0), |acc, _, p| {
                 acc.0 += p.w_i;
                 acc.1 += p.q_i * p.dwdq_i;
-            };
-            let sums = crate::engine::PairCache::with_chunk(self.chunk).evaluate_sym(
-                &geo,
-                false,
-                (n, n_real),
-                (0.0, 0.0),
-                |i, p, a, b, _| {
-                    side(a, p);
-                    if let Some(b) = b {
-                        side(b, &p.seen_from_j(i));
-                    }
-                },
-            );
+            });
             self.omega[..n_real]
                 .par_iter_mut()
                 .zip(sums)

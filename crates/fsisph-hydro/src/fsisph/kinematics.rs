@@ -2,7 +2,7 @@
 //! linearly corrected velocity gradient, the ideal-h moment, the time-step diagnostics and the
 //! lagged-field bookkeeping (the same conventions as classic SPH, spec §3.1, §5.3).
 
-use crate::engine::{Pair, PairCache, PairGeometry};
+use crate::engine::{Pair, PairGeometry, pair_sums};
 use crate::error::HydroError;
 use crate::formulation::{Derivatives, HydroSystem};
 use crate::material::DensityUpdate;
@@ -168,18 +168,9 @@ pub(crate) fn summation_density<const D: usize, K: Kernel<D>>(
     };
     // A symmetric pass: a pair inside a chunk is visited once and gives both sides (both
     // kernel values are computed for every visit anyway).
-    let sums = PairCache::with_chunk(chunk).evaluate_sym(
-        geo,
-        false,
-        (part.len(), sys.n_real),
-        0.0,
-        |i, p, a, b, _| {
-            *a += side(i, p);
-            if let Some(b) = b {
-                *b += side(p.j, &p.seen_from_j(i));
-            }
-        },
-    );
+    let sums = pair_sums(geo, chunk, (part.len(), sys.n_real), 0.0, |acc, me, p| {
+        *acc += side(me, p)
+    });
     rho[..sys.n_real]
         .par_iter_mut()
         .zip(sums)

@@ -24,7 +24,7 @@ pub use config::{
     PairCondition, ViscosityReduction,
 };
 
-use crate::engine::{Pair, PairCache, PairGeometry};
+use crate::engine::{Pair, PairCache, PairGeometry, pair_sums};
 use crate::error::HydroError;
 use crate::formulation::{Derivatives, DtVote, Formulation, HydroSystem, Thermo};
 use crate::material::evaluate_eos;
@@ -547,22 +547,12 @@ where
         // The last evaluation's storage is reused: every entry is overwritten below.
         corr.resize(sys.particles.len(), Tensor::<D>::identity());
         // (M̃, neighbour count) of one side, seen from that side, in a symmetric pass.
-        let side = |acc: &mut (Tensor<D>, usize), p: &Pair<D>| {
+        let shape = (sys.particles.len(), n_real);
+        let zero = (Tensor::<D>::zeros(), 0usize);
+        let sums = pair_sums(geo, self.cache.chunk, shape, zero, |acc, _, p| {
             acc.0 -= (p.r_ij * p.grad_i.transpose()) * (mass[p.j] / rho[p.j]);
             acc.1 += 1;
-        };
-        let sums = PairCache::with_chunk(self.cache.chunk).evaluate_sym(
-            geo,
-            false,
-            (sys.particles.len(), n_real),
-            (Tensor::<D>::zeros(), 0usize),
-            |i, p, a, b, _| {
-                side(a, p);
-                if let Some(b) = b {
-                    side(b, &p.seen_from_j(i));
-                }
-            },
-        );
+        });
         corr[..n_real]
             .par_iter_mut()
             .zip(sums)
