@@ -135,6 +135,18 @@ where
         self.gm1[part.material()[k].index()] * part.mass()[k] * part.u()[k] / self.p_bar[k]
     }
 
+    /// c ← √(γ(γ−1)u) of real and ghost particles (spec §3.2), from `gm1`.
+    fn sound_speeds(&self, sys: &HydroSystem<'_, D>, thermo: &mut Thermo) {
+        let (u, mat) = (sys.particles.u(), sys.particles.material());
+        for (i, c) in thermo.sound_speed[..sys.particles.len()]
+            .iter_mut()
+            .enumerate()
+        {
+            let g = self.gm1[mat[i].index()];
+            *c = ((g + 1.0) * g * u[i].max(0.0)).sqrt();
+        }
+    }
+
     /// γ − 1 of every material; an error names the first material that is not a gamma-law gas.
     fn gammas(sys: &HydroSystem<'_, D>) -> Result<Vec<f64>, HydroError> {
         sys.materials
@@ -271,6 +283,11 @@ where
         crate::engine::fill_inv_h(h, &mut self.inv_h);
         let geo = PairGeometry::of(sys, &self.kernel).with_inv_h(&self.inv_h);
         let gm1 = &self.gm1;
+        // x_k = (γ_k − 1) m_k u_k once per particle rather than per pair, in P̄'s buffer (it
+        // is overwritten with P̄ once the sums are in).
+        let mut x = std::mem::take(&mut self.p_bar);
+        x.clear();
+        x.extend((0..n).map(|k| gm1[mat[k].index()] * mass[k] * u[k]));
         let nu = D as f64;
         let w0 = self.kernel.w(0.0);
         // P̄, ∂P̄/∂h, n̄, ∂n̄/∂h in one pair loop (spec §3.2), ∂W/∂h = −(ν W + q w'/h^ν)/h.
@@ -286,7 +303,7 @@ where
             [0.0; 4],
             |acc, _, p| {
                 let qw = p.q_i * p.dwdq_i;
-                let x_j = gm1[mat[p.j].index()] * mass[p.j] * u[p.j];
+                let x_j = x[p.j];
                 acc[0] += x_j * p.w_i;
                 acc[1] += x_j * qw;
                 acc[2] += p.w_i;
@@ -299,8 +316,7 @@ where
             .map(|(i, [xw, xqw, sw, sqw])| {
                 let hd = pow_d::<D>(h[i]);
                 let self_w = w0 / hd;
-                let x_i = gm1[mat[i].index()] * mass[i] * u[i];
-                let pb = x_i * self_w + xw;
+                let pb = x[i] * self_w + xw;
                 let dpb = -(nu * pb + xqw / hd) / h[i];
                 let nb = self_w + sw;
                 let dnb = -(nu * nb + sqw / hd) / h[i];
@@ -314,6 +330,7 @@ where
                 (pb, corr)
             })
             .collect();
+        self.p_bar = x;
         self.p_bar.resize(n, 0.0);
         self.corr.resize(n, 0.0);
         for (i, (pb, c)) in sums.into_iter().enumerate() {
@@ -335,11 +352,8 @@ where
                 .map(|(&m, &e)| if e > 0.0 { 1.0 / (m * e) } else { 0.0 }),
         );
         // P ← P̄, c ← √(γ(γ−1)u) (spec §3.2).
-        for i in 0..n {
-            let g = gm1[mat[i].index()];
-            thermo.pressure[i] = self.p_bar[i];
-            thermo.sound_speed[i] = ((g + 1.0) * g * u[i].max(0.0)).sqrt();
-        }
+        thermo.pressure[..n].copy_from_slice(&self.p_bar[..n]);
+        self.sound_speeds(sys, thermo);
         crate::material::check_finite(part, sys.materials, "pressure", &thermo.pressure[..n_real])?;
         // Size the viscosity's lagged fields to the current particles, ghosts as copies of
         // their owners (idempotent). The promotion of the last evaluation's gradient happens
@@ -352,6 +366,34 @@ where
         self.balsara.resize(n, 1.0);
         sys.ghosts.copy_scalar(n_real, &mut self.balsara);
         Ok(())
+    }
+
+    /// The start of an RK2 step: the time-step vote reads only the sound speed
+    /// c = √(γ(γ−1)u), and P̄ with its correction factors is recomputed after the predictor,
+    /// where the forces use it, so this does no pair pass (one P̄ pass per step fewer:
+    /// docs/performance.md). Meanwhile the pressure holds the gamma-law EOS value (γ − 1)ρu
+    /// of the summed density, the quantity P̄ estimates; the last `update_aux`'s P̄ and
+    /// factors are kept.
+    fn update_thermo(
+        &mut self,
+        sys: &HydroSystem<'_, D>,
+        thermo: &mut Thermo,
+    ) -> Result<(), HydroError> {
+        self.gm1 = Self::gammas(sys)?;
+        let n = sys.particles.len();
+        thermo.resize(n);
+        let part = sys.particles;
+        let (rho, u, mat) = (part.rho(), part.u(), part.material());
+        for (i, p) in thermo.pressure[..n].iter_mut().enumerate() {
+            *p = self.gm1[mat[i].index()] * rho[i] * u[i];
+        }
+        self.sound_speeds(sys, thermo);
+        crate::material::check_finite(
+            part,
+            sys.materials,
+            "pressure",
+            &thermo.pressure[..sys.n_real],
+        )
     }
 
     fn evaluate(
@@ -540,5 +582,31 @@ mod tests {
     fn symmetric_passes_equal_the_gather() {
         let b = Built::new();
         check_against_gather("psph", |chunk, cache| run(&b, chunk, cache));
+    }
+
+    /// The start-of-step `update_thermo` gives the time-step vote the sound speeds of the
+    /// full `update_aux` bit for bit and the gamma-law pressure (γ − 1)ρu, and leaves P̄ as the last `update_aux` made it; an `update_aux` afterwards gives
+    /// exactly what it gave before.
+    #[test]
+    fn update_thermo_skips_the_pair_pass_and_keeps_the_sound_speed() {
+        let b = Built::new();
+        let sys = b.sys();
+        let mut f = Psph::new(KernelKind::WendlandC4, viscosity(), PsphConfig::default());
+        let mut full = Thermo::default();
+        f.update_aux(&sys, &mut full).unwrap();
+        let p_bar = f.smoothed_pressure().to_vec();
+        let mut start = Thermo::default();
+        f.update_thermo(&sys, &mut start).unwrap();
+        assert_eq!(start.sound_speed, full.sound_speed);
+        assert_eq!(f.smoothed_pressure(), &p_bar[..]);
+        let (rho, u) = (b.p.rho(), b.p.u());
+        let gm1 = 5.0 / 3.0 - 1.0;
+        for (i, &pr) in start.pressure.iter().enumerate() {
+            assert_eq!(pr, gm1 * rho[i] * u[i], "particle {i}");
+        }
+        let mut again = Thermo::default();
+        f.update_aux(&sys, &mut again).unwrap();
+        assert_eq!(again.pressure, full.pressure);
+        assert_eq!(f.smoothed_pressure(), &p_bar[..]);
     }
 }
