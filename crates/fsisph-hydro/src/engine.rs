@@ -308,6 +308,18 @@ pub(crate) fn pair_sums<const D: usize, K: Kernel<D>, A: Clone + Send + Sync>(
 /// does (docs/performance.md, 2026-12-19); 10⁴ particles still make 10 tasks.
 pub(crate) const SYM_CHUNK: usize = 1024;
 
+/// Bound the spare capacity of a pair-cache block once it is filled: at most 1/16 of its
+/// length. A block grows by doubling while it is filled the first time, which left up to
+/// half of it unused for the whole run (measured: FSISPH's blocks held 2 048 B per particle
+/// for 1 269 B of values at 128²); the pairs within support change little from step to step,
+/// so the trimmed block is rarely outgrown, and when it is, this trims it again.
+pub(crate) fn trim_slack(block: &mut Vec<f64>) {
+    let keep = block.len() + block.len() / 16;
+    if block.capacity() > keep + 64 {
+        block.shrink_to(keep);
+    }
+}
+
 /// Per-pair values an evaluation keeps for the compatible-energy pass that follows it (the
 /// opt-in pair caches of PSPH and FSISPH): per chunk of the symmetric passes, the pairs
 /// within support in visiting order ([`PairGeometry::for_each_pair_sym`]: a pair inside the
@@ -431,6 +443,9 @@ impl PairCache {
                         visit(i, p, &mut acc[i - lo], None, cache.as_deref_mut());
                     }
                 });
+            }
+            if let Some(c) = cache {
+                trim_slack(c);
             }
         };
         if enabled {

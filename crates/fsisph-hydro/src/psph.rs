@@ -25,7 +25,7 @@ use sph_core::{Dim, Dimension, Tensor, Vector};
 use sph_kernels::Kernel;
 
 /// Options of PSPH.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PsphConfig {
     /// Smoothing-length update settings (n_perh also sets the time-step length scale).
@@ -38,10 +38,26 @@ pub struct PsphConfig {
     #[serde(default)]
     pub density_sum: DensitySum,
     /// Keep each pair's Δ_ij (D numbers) from the evaluation for the compatible-energy pass
-    /// instead of recomputing the pair there: bitwise the same result, less work per step,
-    /// D·8 bytes per pair within support. Off by default (memory).
-    #[serde(default)]
+    /// instead of recomputing the pair there: bitwise the same result, 13–15 % less time per
+    /// RK2 step (2-D 256², 3-D 32³; docs/performance.md), for D·8 bytes per computed pair (a
+    /// pair inside a symmetric-pass chunk once): +0.45 KB per particle in 2-D, +1.3 KB in
+    /// 3-D. On by default since 2026-12-19; `false` for runs that must fit in less memory.
+    #[serde(default = "default_true")]
     pub pair_cache: bool,
+}
+
+fn default_true() -> bool {
+    true
+}
+
+impl Default for PsphConfig {
+    fn default() -> Self {
+        Self {
+            smoothing: SmoothingConfig::default(),
+            density_sum: DensitySum::default(),
+            pair_cache: true,
+        }
+    }
 }
 
 /// PSPH over kernel `K` and viscosity `Q`.

@@ -701,6 +701,9 @@ where
                         }
                     });
                 }
+                if use_cache {
+                    crate::engine::trim_slack(pairs);
+                }
                 for (k, acc) in acc.iter().enumerate() {
                     let i = lo + k;
                     o.dvdt[k] = acc.dv;

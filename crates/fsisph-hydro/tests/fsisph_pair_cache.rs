@@ -161,6 +161,32 @@ fn fsisph_pair_cache_changes_no_bit_and_restarts_bitwise() {
     }
 }
 
+/// Both presets keep the cache by default (since 2026-12-19), so a run from a preset fills it
+/// during its steps and the compatible pass reads it (no block recomputed under RK2);
+/// `pair_cache = false` keeps nothing.
+#[test]
+fn fsisph_presets_cache_the_pairs_by_default() {
+    for name in ["fsisph-hllc", "fsisph-paper"] {
+        for cache in [None, Some(false)] {
+            let mut c = FsisphConfig::preset(name).unwrap();
+            if let Some(on) = cache {
+                c.pair_cache = on;
+            }
+            let mut sim = scene(c, IntegratorKind::Rk2);
+            sim.initialize().unwrap();
+            run(&mut sim, 3);
+            let (bytes, recomputed) = cache_stats(&sim);
+            if cache.is_none() {
+                // 256 particles × ≥ 20 pairs × 32 B, as in the bitwise test.
+                assert!(bytes >= 256 * 20 * 32, "{name}: {bytes} B cached");
+                assert_eq!(recomputed, 0, "{name}");
+            } else {
+                assert_eq!(bytes, 0, "{name}: {bytes} B cached with the cache off");
+            }
+        }
+    }
+}
+
 /// PSPH: two γ-law gases (ratio 4) in the same box; the cached Δ_ij give the same bits.
 fn psph_scene(cache: bool, kind: IntegratorKind) -> Sim<2> {
     let mut materials = Materials::new();

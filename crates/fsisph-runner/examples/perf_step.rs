@@ -5,8 +5,12 @@
 //! ```text
 //! cargo run --release -p fsisph-runner --example perf_step -- \
 //!     [formulation=sph|psph|fsisph] [dim=2|3] [n=PER_AXIS] [steps=S] [threads=T]
-//!     [scene=fluid|two|solid] [n_per_h=X] [preset=fsisph-hllc|fsisph-paper] [cache] [linear|nolinear]
+//!     [scene=fluid|two|solid] [n_per_h=X] [preset=fsisph-hllc|fsisph-paper] [cache|nocache] [linear|nolinear]
 //! ```
+//!
+//! `cache` / `nocache` turn the formulation's pair cache for the compatible-energy pass on /
+//! off; without either the formulation's default holds (on for PSPH and FSISPH since
+//! 2026-12-19, off for classic SPH).
 //!
 //! `linear` / `nolinear` turn FSISPH's linear gradient correction
 //! (`fsisph.options.linear_correction`) on / off; without either the preset decides (on in
@@ -42,6 +46,7 @@ struct Args {
     scene: String,
     n_per_h: f64,
     preset: String,
+    /// The pair cache, after `cache` / `nocache` or the formulation's default.
     cache: bool,
     /// `Some(on)` overrides the preset's linear gradient correction.
     linear: Option<bool>,
@@ -60,9 +65,10 @@ fn parse_args() -> Result<Args, String> {
         cache: false,
         linear: None,
     };
+    let mut cache = None;
     for arg in std::env::args().skip(1) {
-        if arg == "cache" {
-            a.cache = true;
+        if arg == "cache" || arg == "nocache" {
+            cache = Some(arg == "cache");
             continue;
         }
         if arg == "linear" || arg == "nolinear" {
@@ -70,7 +76,9 @@ fn parse_args() -> Result<Args, String> {
             continue;
         }
         let (k, v) = arg.split_once('=').ok_or_else(|| {
-            format!("argument `{arg}` is not key=value (or `cache`, `linear`, `nolinear`)")
+            format!(
+                "argument `{arg}` is not key=value (or `cache`, `nocache`, `linear`, `nolinear`)"
+            )
         })?;
         let num = |what: &str| -> Result<f64, String> {
             v.parse::<f64>()
@@ -89,7 +97,7 @@ fn parse_args() -> Result<Args, String> {
             "preset" => a.preset = v.into(),
             _ => {
                 return Err(format!(
-                    "unknown key `{k}` (allowed: formulation, dim, n, steps, threads, scene, n_per_h, preset, cache, linear, nolinear)"
+                    "unknown key `{k}` (allowed: formulation, dim, n, steps, threads, scene, n_per_h, preset, cache, nocache, linear, nolinear)"
                 ));
             }
         }
@@ -109,6 +117,8 @@ fn parse_args() -> Result<Args, String> {
     if a.n_per_h == 0.0 {
         a.n_per_h = if a.dim == 2 { 4.0 } else { 2.29 };
     }
+    // The defaults: on for FSISPH (both presets) and PSPH, off for classic SPH.
+    a.cache = cache.unwrap_or(a.formulation != "sph");
     Ok(a)
 }
 

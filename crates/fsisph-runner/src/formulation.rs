@@ -61,7 +61,10 @@ where
                 xsph: scene.sph.xsph,
                 density_sum,
                 smoothing,
-                pair_cache: scene.sph.pair_cache,
+                pair_cache: scene
+                    .sph
+                    .pair_cache
+                    .unwrap_or(SphConfig::default().pair_cache),
                 own_mass_across_materials: scene.sph.own_mass_across_materials,
             };
             let sph = ClassicSph::<D, KernelKind, AnyViscosity>::new(
@@ -78,7 +81,10 @@ where
                 PsphConfig {
                     smoothing,
                     density_sum,
-                    pair_cache: scene.sph.pair_cache,
+                    pair_cache: scene
+                        .sph
+                        .pair_cache
+                        .unwrap_or(PsphConfig::default().pair_cache),
                 },
             );
             Ok(Box::new(psph))

@@ -524,10 +524,11 @@ pub struct SphSpec {
     #[serde(default)]
     pub density_sum: DensitySumSpec,
     /// Keep per-pair values of the evaluation for the compatible-energy pass of classic SPH
-    /// and PSPH (bitwise the same run, less work, 8·(1 or D) bytes per pair; default false).
-    /// FSISPH's is `fsisph.options.pair_cache`.
-    #[serde(default)]
-    pub pair_cache: bool,
+    /// and PSPH (bitwise the same run, less work, 8·(1 or D) bytes per pair). Unset: each
+    /// formulation's default (off for SPH, whose memory target is 1 KB per particle; on for
+    /// PSPH since 2026-12-19). FSISPH's is `fsisph.options.pair_cache` (on in its presets).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pair_cache: Option<bool>,
     /// Classic SPH only: count other-material neighbours in the density sum with the
     /// particle's own mass (the reference code's multi-material choice; default false, the
     /// textbook sum).
@@ -552,7 +553,7 @@ impl Default for SphSpec {
             grad_h: true,
             xsph: 0.0,
             density_sum: DensitySumSpec::Scatter,
-            pair_cache: false,
+            pair_cache: None,
             own_mass_across_materials: false,
         }
     }

@@ -121,12 +121,14 @@ pub struct FsisphConfig {
     pub viscosity_reduction: ViscosityReduction,
     /// Smoothing-length update.
     pub smoothing: SmoothingConfig,
-    /// Keep each pair's pieces of the compatible-energy update (A_ij and the partition's
-    /// affine coefficients, D + 2 numbers) from the evaluation instead of recomputing the
-    /// pair (viscosity, interface state, diffusion) in the compatible pass: bitwise the same
-    /// result, about a third less work per RK2 step, but (D + 2)·8 bytes per pair within
-    /// support (~1.6 KB per particle in 2-D at 50 neighbours). Off by default (memory);
-    /// worth it for long runs that fit.
+    /// Keep each pair's pieces of the compatible-energy update (A_ij and both sides' affine
+    /// coefficients of the partition, D + 4 numbers) from the evaluation instead of
+    /// recomputing the pair (viscosity, interface state, diffusion) in the compatible pass:
+    /// bitwise the same result, a quarter to a third less time per RK2 step (2-D 256²,
+    /// 3-D 32³; docs/performance.md), for (D + 4)·8 bytes per computed pair (a pair inside
+    /// a symmetric-pass chunk once): +1.3 KB per particle in 2-D, +3.0 KB in 3-D. On in both
+    /// presets since 2026-12-19, as the reference code always keeps its pair accelerations;
+    /// `false` for runs that must fit in less memory.
     #[serde(default)]
     pub pair_cache: bool,
     /// Linear correction of the kernel gradients (the reference code's
@@ -166,7 +168,7 @@ impl FsisphConfig {
             diffusion_approach_limit: false,
             viscosity_reduction: ViscosityReduction::Normals,
             smoothing: SmoothingConfig::default(),
-            pair_cache: false,
+            pair_cache: true,
             linear_correction: false,
         }
     }
@@ -191,7 +193,7 @@ impl FsisphConfig {
             diffusion_approach_limit: true,
             viscosity_reduction: ViscosityReduction::Ramped,
             smoothing: SmoothingConfig::default(),
-            pair_cache: false,
+            pair_cache: true,
             linear_correction: true,
         }
     }
