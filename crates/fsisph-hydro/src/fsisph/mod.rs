@@ -86,6 +86,9 @@ pub struct Fsisph<const D: usize, K, Q> {
     cache: PairCache,
     /// 1/h per particle for the evaluation's pair loops (scratch, not state).
     inv_h: Vec<f64>,
+    /// V = m/ρ of every particle for the current evaluation (one division per particle
+    /// instead of one per pair side in the correction and force passes; the same bits).
+    vol: Vec<f64>,
     /// C_i = M̃_i⁻ᵀ of the linear gradient correction ([`FsisphConfig::linear_correction`],
     /// spec §1.4), real and ghost, from the last evaluation's positions and volumes; empty
     /// when the correction is off. Recomputed at the start of every evaluation, but kept in
@@ -230,6 +233,7 @@ where
             interface_pairs: AtomicUsize::new(0),
             cache: PairCache::default(),
             inv_h: Vec::new(),
+            vol: Vec::new(),
             corr: Vec::new(),
         })
     }
@@ -542,7 +546,7 @@ where
             corr.clear();
             return;
         }
-        let (mass, rho) = (sys.particles.mass(), sys.particles.rho());
+        let vol = &self.vol;
         let n_real = sys.n_real;
         // The last evaluation's storage is reused: every entry is overwritten below.
         corr.resize(sys.particles.len(), Tensor::<D>::identity());
@@ -550,7 +554,7 @@ where
         let shape = (sys.particles.len(), n_real);
         let zero = (Tensor::<D>::zeros(), 0usize);
         let sums = pair_sums(geo, self.cache.chunk, shape, zero, |acc, _, p| {
-            acc.0 -= (p.r_ij * p.grad_i.transpose()) * (mass[p.j] / rho[p.j]);
+            acc.0 -= (p.r_ij * p.grad_i.transpose()) * vol[p.j];
             acc.1 += 1;
         });
         corr[..n_real]
@@ -875,7 +879,8 @@ where
             + self.balsara.capacity()
             + self.smooth_lag.capacity()
             + self.smooth_next.capacity()
-            + self.inv_h.capacity())
+            + self.inv_h.capacity()
+            + self.vol.capacity())
             + t * (self.grad_v_lag.capacity() + self.grad_v_next.capacity() + self.corr.capacity())
             + v * (self.normal_lag.capacity()
                 + self.normal_next.capacity()
@@ -993,6 +998,8 @@ where
             part.material(),
         );
         let full = self.full_physics();
+        self.vol.clear();
+        self.vol.extend(mass.iter().zip(rho).map(|(m, r)| m / r));
         let mut corr = std::mem::take(&mut self.corr);
         self.correction_matrices(sys, &geo, &mut corr);
         self.corr = corr;
@@ -1023,6 +1030,7 @@ where
         }
         let mut cache = std::mem::take(&mut self.cache);
         let this = &*self;
+        let vol = &this.vol;
         let vl = this.loop_velocities(sys);
         let cd = match this.config.density_diffusion {
             config::DensityDiffusion::Conservative { coefficient } => coefficient,
@@ -1048,7 +1056,7 @@ where
                     let dv_me = vl[me] - core.vsi;
                     // Consistent work (eq. 12, sign corrected) plus energy diffusion (eq. 23).
                     acc.du += mass[ot] * (core.e_i + core.d);
-                    let vol_ot = mass[ot] / rho[ot];
+                    let vol_ot = vol[ot];
                     acc.div += vol_ot * dv_me.dot(&pa.g_i);
                     if pa.same && cd > 0.0 {
                         // Paper eq. 22.
