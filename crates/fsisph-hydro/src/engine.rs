@@ -321,7 +321,7 @@ pub(crate) fn trim_slack(block: &mut Vec<f64>) {
 }
 
 /// Per-pair values an evaluation keeps for the compatible-energy pass that follows it (the
-/// opt-in pair caches of PSPH and FSISPH): per chunk of the symmetric passes, the pairs
+/// pair caches of PSPH and FSISPH, on by default): per chunk of the symmetric passes, the pairs
 /// within support in visiting order ([`PairGeometry::for_each_pair_sym`]: a pair inside the
 /// chunk once), `stride` numbers each. Valid for the state the
 /// evaluation saw (the formulation contract: the compatible pass runs at the evaluation's
