@@ -151,6 +151,18 @@ where
         self.gm1[part.material()[k].index()] * part.mass()[k] * part.u()[k] / self.p_bar[k]
     }
 
+    /// γ − 1 of every material (an error for a non-gamma-law one) and `thermo` sized to the
+    /// particles, real and ghost, whose count it returns.
+    fn refresh_gammas(
+        &mut self,
+        sys: &HydroSystem<'_, D>,
+        thermo: &mut Thermo,
+    ) -> Result<usize, HydroError> {
+        self.gm1 = Self::gammas(sys)?;
+        thermo.resize(sys.particles.len());
+        Ok(sys.particles.len())
+    }
+
     /// c ← √(γ(γ−1)u) of real and ghost particles (spec §3.2), from `gm1`.
     fn sound_speeds(&self, sys: &HydroSystem<'_, D>, thermo: &mut Thermo) {
         let (u, mat) = (sys.particles.u(), sys.particles.material());
@@ -290,10 +302,8 @@ where
         sys: &HydroSystem<'_, D>,
         thermo: &mut Thermo,
     ) -> Result<(), HydroError> {
-        self.gm1 = Self::gammas(sys)?;
-        let n = sys.particles.len();
+        let n = self.refresh_gammas(sys, thermo)?;
         let n_real = sys.n_real;
-        thermo.resize(n);
         let part = sys.particles;
         let (mass, u, h, mat) = (part.mass(), part.u(), part.h(), part.material());
         crate::engine::fill_inv_h(h, &mut self.inv_h);
@@ -395,9 +405,7 @@ where
         sys: &HydroSystem<'_, D>,
         thermo: &mut Thermo,
     ) -> Result<(), HydroError> {
-        self.gm1 = Self::gammas(sys)?;
-        let n = sys.particles.len();
-        thermo.resize(n);
+        let n = self.refresh_gammas(sys, thermo)?;
         let part = sys.particles;
         let (rho, u, mat) = (part.rho(), part.u(), part.material());
         for (i, p) in thermo.pressure[..n].iter_mut().enumerate() {
