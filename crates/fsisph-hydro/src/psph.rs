@@ -38,7 +38,7 @@ pub struct PsphConfig {
     #[serde(default)]
     pub density_sum: DensitySum,
     /// Keep each pair's Δ_ij (D numbers) from the evaluation for the compatible-energy pass
-    /// instead of recomputing the pair there: bitwise the same result, 13–15 % less time per
+    /// instead of recomputing the pair there: bitwise the same result, 15–24 % less time per
     /// RK2 step (2-D 256², 3-D 32³; docs/performance.md), for D·8 bytes per computed pair (a
     /// pair inside a symmetric-pass chunk once): +0.45 KB per particle in 2-D, +1.3 KB in
     /// 3-D. On by default since 2026-12-19; `false` for runs that must fit in less memory.
