@@ -313,11 +313,51 @@ pub(crate) const SYM_CHUNK: usize = 1024;
 /// half of it unused for the whole run (measured: FSISPH's blocks held 2 048 B per particle
 /// for 1 269 B of values at 128²); the pairs within support change little from step to step,
 /// so the trimmed block is rarely outgrown, and when it is, this trims it again.
-pub(crate) fn trim_slack(block: &mut Vec<f64>) {
+pub(crate) fn trim_slack<T>(block: &mut Vec<T>) {
     let keep = block.len() + block.len() / 16;
     if block.capacity() > keep + 64 {
         block.shrink_to(keep);
     }
+}
+
+/// Which pairs the values of a [`PairCache`] block belong to, in visiting order: the
+/// neighbour j of every visit and, per row, where its visits end. With it the compatible pass
+/// reads its pairs straight from the cache instead of walking the neighbour rows again and
+/// recomputing every candidate's distance to find the pairs within support (that walk was
+/// about half of the cached pass; docs/performance.md, 2026-12-19, eleventh session). Whether
+/// a visit also gives j's side follows from j alone: it does exactly when j lies in the
+/// visiting chunk (then j > i, see [`PairGeometry::for_each_near_sym`]). 4 bytes per pair.
+#[derive(Debug, Clone, Default, PartialEq)]
+struct PairIndex {
+    js: Vec<u32>,
+    row_end: Vec<u32>,
+}
+
+/// An order-sensitive fingerprint of positions and smoothing lengths (every bit of every
+/// coordinate, with its index): a cache is only read back for the state it was filled from.
+/// A sum of per-particle hashes, so the parallel reduction gives the same key for any
+/// number of threads.
+fn state_key<const D: usize>(pos: &[Vector<D>], h: &[f64]) -> u64 {
+    #[inline(always)]
+    fn mix(mut x: u64) -> u64 {
+        // splitmix64's finaliser: every input bit reaches every output bit.
+        x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        x ^ (x >> 31)
+    }
+    let n = pos.len().min(h.len());
+    (0..n)
+        .into_par_iter()
+        .with_min_len(4096)
+        .map(|k| {
+            let mut x = mix(k as u64 ^ h[k].to_bits());
+            for a in 0..D {
+                x = mix(x ^ pos[k][a].to_bits());
+            }
+            x
+        })
+        .reduce(|| 0u64, u64::wrapping_add)
+        ^ mix(n as u64)
 }
 
 /// Per-pair values an evaluation keeps for the compatible-energy pass that follows it (the
@@ -333,6 +373,10 @@ pub(crate) struct PairCache {
     /// empty.
     shape: Option<(usize, usize, usize)>,
     blocks: Vec<Vec<f64>>,
+    /// Per block, which pair each value set belongs to ([`PairIndex`]).
+    index: Vec<PairIndex>,
+    /// [`state_key`] of the positions and smoothing lengths the evaluation saw.
+    key: u64,
     /// Real particles per chunk of the symmetric passes; 0 means [`SYM_CHUNK`] (tests set
     /// other sizes, 1 turning a symmetric pass into a gather).
     pub(crate) chunk: usize,
@@ -345,6 +389,8 @@ impl Clone for PairCache {
         Self {
             shape: self.shape,
             blocks: self.blocks.clone(),
+            index: self.index.clone(),
+            key: self.key,
             chunk: self.chunk,
             recomputed: std::sync::atomic::AtomicUsize::new(self.recomputed_blocks()),
         }
@@ -367,6 +413,12 @@ impl PairCache {
     pub fn bytes(&self) -> usize {
         self.blocks.iter().map(|b| b.capacity() * 8).sum::<usize>()
             + self.blocks.capacity() * std::mem::size_of::<Vec<f64>>()
+            + self
+                .index
+                .iter()
+                .map(|x| 4 * (x.js.capacity() + x.row_end.capacity()))
+                .sum::<usize>()
+            + self.index.capacity() * std::mem::size_of::<PairIndex>()
     }
 
     /// An empty cache whose symmetric passes use chunks of `chunk` particles (0: the default
@@ -427,31 +479,54 @@ impl PairCache {
     ) {
         let chunk = self.sym_chunk();
         let piece = piece.div_ceil(chunk).max(1) * chunk;
-        let run = |b: usize, acc: &mut [A], mut cache: Option<&mut Vec<f64>>| {
-            if let Some(c) = cache.as_deref_mut() {
+        // The pair index stores j as u32: with more particles (ghosts included) there is no
+        // index, and the compatible pass walks the rows instead.
+        let indexed = u32::try_from(n).is_ok();
+        let run = |b: usize, acc: &mut [A], mut cache: Option<(&mut Vec<f64>, &mut PairIndex)>| {
+            if let Some((c, x)) = cache.as_mut() {
                 c.clear();
+                x.js.clear();
+                x.row_end.clear();
             }
             let lo = b * chunk;
             let hi = lo + acc.len();
             for i in lo..hi {
                 geo.for_each_pair_sym(i, lo, hi, |p, both| {
+                    let values = match cache.as_mut() {
+                        Some((c, x)) => {
+                            if indexed {
+                                x.js.push(p.j as u32);
+                            }
+                            Some(&mut **c)
+                        }
+                        None => None,
+                    };
                     if both {
                         // j > i inside the chunk: two disjoint accumulators.
                         let (a, b) = acc.split_at_mut(p.j - lo);
-                        visit(i, p, &mut a[i - lo], Some(&mut b[0]), cache.as_deref_mut());
+                        visit(i, p, &mut a[i - lo], Some(&mut b[0]), values);
                     } else {
-                        visit(i, p, &mut acc[i - lo], None, cache.as_deref_mut());
+                        visit(i, p, &mut acc[i - lo], None, values);
                     }
                 });
+                if let Some((_, x)) = cache.as_mut()
+                    && indexed
+                {
+                    x.row_end.push(x.js.len() as u32);
+                }
             }
-            if let Some(c) = cache {
+            if let Some((c, x)) = cache {
                 trim_slack(c);
+                trim_slack(&mut x.js);
             }
         };
         if enabled {
-            self.blocks.resize_with(n_real.div_ceil(chunk), Vec::new);
+            let blocks = n_real.div_ceil(chunk);
+            self.blocks.resize_with(blocks, Vec::new);
+            self.index.resize_with(blocks, PairIndex::default);
         } else {
             self.blocks = Vec::new();
+            self.index = Vec::new();
             self.shape = None;
         }
         let mut lo = 0;
@@ -460,10 +535,12 @@ impl PairCache {
             let mut accs = vec![zero.clone(); hi - lo];
             let b0 = lo / chunk;
             if enabled {
+                let b1 = hi.div_ceil(chunk);
                 accs.par_chunks_mut(chunk)
-                    .zip(self.blocks[b0..hi.div_ceil(chunk)].par_iter_mut())
+                    .zip(self.blocks[b0..b1].par_iter_mut())
+                    .zip(self.index[b0..b1].par_iter_mut())
                     .enumerate()
-                    .for_each(|(k, (acc, c))| run(b0 + k, acc, Some(c)));
+                    .for_each(|(k, ((acc, c), x))| run(b0 + k, acc, Some((c, x))));
             } else {
                 accs.par_chunks_mut(chunk)
                     .enumerate()
@@ -474,6 +551,7 @@ impl PairCache {
         }
         if enabled {
             self.shape = Some((n, n_real, chunk));
+            self.key = state_key(geo.pos, geo.h);
         }
     }
 
@@ -494,8 +572,12 @@ impl PairCache {
         term: impl Fn(usize, usize, &[f64], bool) -> f64 + Sync,
     ) {
         let chunk = self.sym_chunk();
-        let valid =
-            self.shape == Some((n, n_real, chunk)) && self.blocks.len() == n_real.div_ceil(chunk);
+        // The cache is read only for the positions and smoothing lengths it was filled from
+        // (the formulation contract; the key makes a broken contract a recomputation, not a
+        // wrong answer).
+        let valid = self.shape == Some((n, n_real, chunk))
+            && self.blocks.len() == n_real.div_ceil(chunk)
+            && self.key == state_key(geo.pos, geo.h);
         let slow = |lo: usize, chunk: &mut [f64]| {
             self.recomputed
                 .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
@@ -524,9 +606,31 @@ impl PairCache {
                 }
                 let pairs = &self.blocks[b];
                 let hi = lo + chunk.len();
+                chunk.fill(0.0);
+                if let Some(x) = self
+                    .index
+                    .get(b)
+                    .filter(|x| x.row_end.len() == hi - lo && x.js.len() * stride == pairs.len())
+                {
+                    // The pairs of the evaluation, in its order: the same sums as the walk
+                    // below, without the distances.
+                    let mut k = 0;
+                    for (i, &end) in (lo..hi).zip(&x.row_end) {
+                        let end = end as usize;
+                        while k < end {
+                            let j = x.js[k] as usize;
+                            let e = &pairs[k * stride..(k + 1) * stride];
+                            chunk[i - lo] += term(i, j, e, false);
+                            if (lo..hi).contains(&j) {
+                                chunk[j - lo] += term(j, i, e, true);
+                            }
+                            k += 1;
+                        }
+                    }
+                    return;
+                }
                 let mut at = 0;
                 let mut ok = true;
-                chunk.fill(0.0);
                 for i in lo..hi {
                     geo.for_each_near_sym(i, lo, hi, |j, _, _, both| {
                         match pairs.get(at..at + stride) {
@@ -771,6 +875,86 @@ mod tests {
     /// cache, as one over all particles, for any piece size (including ones that are not
     /// whole chunks and one larger than the particle count); and every chunk size gives each
     /// particle the same pair sums as the gather (chunk 1) up to the order of the sum.
+    /// The compatible pass reads the pairs from the cache's index when the positions and
+    /// smoothing lengths are those of the evaluation (no block recomputed, the same bits as the
+    /// recomputation), and recomputes every block once a single coordinate has moved by one
+    /// ulp (the key), giving the recomputation's bits at the new positions.
+    #[test]
+    fn compatible_pass_reads_the_index_and_recomputes_after_any_change() {
+        let mut b = Built::new();
+        let (n, n_real) = (b.p.len(), b.n_real);
+        let kernel = KernelKind::WendlandC4;
+        // Per pair: (w_i − w_j, |r_ij|); the term uses both sides and the partner's index,
+        // so a pair read for the wrong j or the wrong side changes the sums.
+        let pieces = |_: usize, p: &Pair<2>, buf: &mut Vec<f64>| buf.extend([p.w_i - p.w_j, p.r]);
+        let term = |me: usize, ot: usize, e: &[f64], from_j: bool| {
+            let dw = if from_j { -e[0] } else { e[0] };
+            dw * e[1] * (1.0 + (ot % 7) as f64) / (1.0 + me as f64)
+        };
+        let visit =
+            |i: usize, p: &Pair<2>, _: &mut (), _: Option<&mut ()>, c: Option<&mut Vec<f64>>| {
+                if let Some(c) = c {
+                    pieces(i, p, c);
+                }
+            };
+        for chunk in [7, 0] {
+            let mut cache = PairCache {
+                chunk,
+                ..PairCache::default()
+            };
+            let recompute = |cache: &PairCache, sys: &crate::HydroSystem<'_, 2>| {
+                let geo = PairGeometry::of(sys, &kernel);
+                let mut out = vec![0.0; n_real];
+                // An empty cache of the same chunk size: every block recomputed.
+                PairCache {
+                    chunk: cache.chunk,
+                    ..PairCache::default()
+                }
+                .compatible_sym(&geo, (n, n_real), 2, &mut out, pieces, term);
+                out
+            };
+            {
+                let sys = b.sys();
+                let geo = PairGeometry::of(&sys, &kernel);
+                cache.evaluate_sym(&geo, true, (n, n_real), (), visit);
+                let mut out = vec![0.0; n_real];
+                cache.compatible_sym(&geo, (n, n_real), 2, &mut out, pieces, term);
+                assert_eq!(cache.recomputed_blocks(), 0, "chunk {chunk}");
+                assert!(cache.index.iter().all(|x| !x.js.is_empty()));
+                let want = recompute(&cache, &sys);
+                assert!(want.iter().any(|&x| x != 0.0));
+                assert!(
+                    out.iter()
+                        .zip(&want)
+                        .all(|(a, b)| a.to_bits() == b.to_bits()),
+                    "chunk {chunk}: indexed pass differs from the recomputation"
+                );
+            }
+            // One coordinate of one particle, one ulp: the key changes.
+            let k = n_real / 2;
+            let x0 = b.p.pos()[k][0];
+            b.p.fields_mut().pos[k][0] = f64::from_bits(x0.to_bits() + 1);
+            {
+                let sys = b.sys();
+                let geo = PairGeometry::of(&sys, &kernel);
+                let mut out = vec![0.0; n_real];
+                cache.compatible_sym(&geo, (n, n_real), 2, &mut out, pieces, term);
+                assert_eq!(
+                    cache.recomputed_blocks(),
+                    n_real.div_ceil(cache.sym_chunk()),
+                    "chunk {chunk}"
+                );
+                let want = recompute(&cache, &sys);
+                assert!(
+                    out.iter()
+                        .zip(&want)
+                        .all(|(a, b)| a.to_bits() == b.to_bits())
+                );
+            }
+            b.p.fields_mut().pos[k][0] = x0;
+        }
+    }
+
     #[test]
     fn symmetric_evaluation_in_pieces_and_chunks() {
         let b = Built::new();

@@ -286,9 +286,11 @@ where
     fn pre_step(&mut self, sys: &HydroSystem<'_, D>, rho: &mut [f64]) -> Result<(), HydroError> {
         Self::gammas(sys)?;
         let scatter = self.config.density_sum == DensitySum::Scatter;
+        // 1/h per particle instead of a division per pair (the same bits).
+        crate::engine::fill_inv_h(sys.particles.h(), &mut self.inv_h);
         summation_density(
             sys,
-            &PairGeometry::of(sys, &self.kernel),
+            &PairGeometry::of(sys, &self.kernel).with_inv_h(&self.inv_h),
             false,
             scatter,
             self.cache.chunk,

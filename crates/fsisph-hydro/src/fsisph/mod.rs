@@ -897,7 +897,9 @@ where
     /// FSI summation density (spec §1.8) for materials with summation density: neighbours of
     /// another material count with i's own mass; continuity materials keep their ρ.
     fn pre_step(&mut self, sys: &HydroSystem<'_, D>, rho: &mut [f64]) -> Result<(), HydroError> {
-        let geo = PairGeometry::of(sys, &self.kernel);
+        // 1/h per particle instead of a division per pair (the same bits).
+        crate::engine::fill_inv_h(sys.particles.h(), &mut self.inv_h);
+        let geo = PairGeometry::of(sys, &self.kernel).with_inv_h(&self.inv_h);
         summation_density(sys, &geo, true, false, self.cache.chunk, rho);
         Ok(())
     }
