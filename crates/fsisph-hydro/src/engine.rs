@@ -351,8 +351,8 @@ fn state_key<const D: usize>(pos: &[Vector<D>], h: &[f64]) -> u64 {
         .with_min_len(4096)
         .map(|k| {
             let mut x = mix(k as u64 ^ h[k].to_bits());
-            for a in 0..D {
-                x = mix(x ^ pos[k][a].to_bits());
+            for c in pos[k].iter() {
+                x = mix(x ^ c.to_bits());
             }
             x
         })
