@@ -56,11 +56,30 @@ impl<const D: usize> KinAcc<D> {
         vij2: f64,
         vol_ratio: Option<f64>,
     ) {
+        self.m -= (p.r_ij * p.grad_i.transpose()) * w;
+        self.add_weighted_except_m(sys, i, p, w, dv, q_i, vij2, vol_ratio);
+    }
+
+    /// [`Self::add_weighted`] without M, for a pass that already has M = −Σ w_j r_ij ⊗ ∇W_i
+    /// with the same weights from an earlier pass over the same pairs in the same order (the
+    /// same bits; FSISPH's linear gradient correction, whose M̃ is this M).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn add_weighted_except_m(
+        &mut self,
+        sys: &HydroSystem<'_, D>,
+        i: usize,
+        p: &Pair<D>,
+        w: f64,
+        dv: &Vector<D>,
+        q_i: f64,
+        vij2: f64,
+        vol_ratio: Option<f64>,
+    ) {
         let part = sys.particles;
         let (mass, rho, mat) = (part.mass(), part.rho(), part.material());
         let j = p.j;
         self.a -= (dv * p.grad_i.transpose()) * w;
-        self.m -= (p.r_ij * p.grad_i.transpose()) * w;
         if p.w_i > 0.0 {
             self.n_nb += 1;
         }

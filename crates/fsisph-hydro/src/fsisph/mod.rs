@@ -535,16 +535,18 @@ where
     /// M̃_i = −Σ_j V_j r_ij ⊗ ∇W_i over all neighbours, so that Σ_j V_j (f_j − f_i) C_i∇W_i
     /// is exactly ∇f for a linear field f; C_i = I where M̃_i is near singular (det ≤ 1e-2)
     /// or i has at most 2^D neighbours, as the reference code does. Ghosts take their
-    /// owner's C, reflected like any tensor.
+    /// owner's C, reflected like any tensor. Returns M̃ of the real particles (`None` without
+    /// the correction): it is also the M of the force pass's velocity gradient (the same
+    /// weights, pairs and order, so the same bits), which then does not sum it again.
     fn correction_matrices(
         &self,
         sys: &HydroSystem<'_, D>,
         geo: &PairGeometry<'_, D, K>,
         corr: &mut Vec<Tensor<D>>,
-    ) {
+    ) -> Option<Vec<Tensor<D>>> {
         if !self.config.linear_correction {
             corr.clear();
-            return;
+            return None;
         }
         let vol = &self.vol;
         let n_real = sys.n_real;
@@ -559,8 +561,8 @@ where
         });
         corr[..n_real]
             .par_iter_mut()
-            .zip(sums)
-            .for_each(|(c, (m, n_nb))| {
+            .zip(&sums)
+            .for_each(|(c, &(m, n_nb))| {
                 let id = Tensor::<D>::identity();
                 *c = if n_nb > (1 << D) && Dim::<D>::determinant(&m) > 1e-2 {
                     Dim::<D>::inverse(&m).map_or(id, |mi| mi.transpose())
@@ -569,6 +571,7 @@ where
                 };
             });
         sys.ghosts.copy_tensor(n_real, corr);
+        Some(sums.into_par_iter().map(|(m, _)| m).collect())
     }
 
     #[inline(always)]
@@ -1003,7 +1006,7 @@ where
         self.vol.clear();
         self.vol.extend(mass.iter().zip(rho).map(|(m, r)| m / r));
         let mut corr = std::mem::take(&mut self.corr);
-        self.correction_matrices(sys, &geo, &mut corr);
+        let m_tilde = self.correction_matrices(sys, &geo, &mut corr);
         self.corr = corr;
         // Paper eq. 10: v^½ = v + v̇ Δt/2 from a first acceleration pass.
         if self.config.half_step_velocity {
@@ -1042,6 +1045,7 @@ where
         let strength = this.strength_on();
         let smooth = multi && this.config.viscosity_reduction == ViscosityReduction::Ramped;
         let need_gp = this.need_grad_p();
+        let have_m = m_tilde.is_some();
         // One side's sums of a pair, seen from `me` (`p` and `core` seen from `me`): one
         // expression for both sides, so a pair visited once gives j exactly the bits of j's
         // own visit (engine::PairCache::evaluate_sym). With the cache, the visit from i also
@@ -1070,16 +1074,29 @@ where
                                 / (rho[ot] * (p.r * p.r + DIFF_EPS2 * hb * hb));
                     }
                     let v_ij = vel[me] - vel[ot];
-                    acc.kin.add_weighted(
-                        sys,
-                        me,
-                        p,
-                        vol_ot,
-                        &(dv_me * 2.0),
-                        pa.q_i,
-                        v_ij.norm_squared(),
-                        None,
-                    );
+                    if have_m {
+                        acc.kin.add_weighted_except_m(
+                            sys,
+                            me,
+                            p,
+                            vol_ot,
+                            &(dv_me * 2.0),
+                            pa.q_i,
+                            v_ij.norm_squared(),
+                            None,
+                        );
+                    } else {
+                        acc.kin.add_weighted(
+                            sys,
+                            me,
+                            p,
+                            vol_ot,
+                            &(dv_me * 2.0),
+                            pa.q_i,
+                            v_ij.norm_squared(),
+                            None,
+                        );
+                    }
                     if strength && pa.same {
                         acc.a_loc -= (v_ij * p.grad_i.transpose()) * vol_ot;
                         acc.m_loc -= (p.r_ij * p.grad_i.transpose()) * vol_ot;
@@ -1132,7 +1149,13 @@ where
         let mut grad_p_next = Vec::with_capacity(if need_gp { n_real } else { 0 });
         let mut n_iface = 0usize;
         let out_ref = &mut *out;
-        let sink = |lo: usize, accs: Vec<Acc<D>>| {
+        let sink = |lo: usize, mut accs: Vec<Acc<D>>| {
+            if let Some(m) = &m_tilde {
+                // M of the velocity gradient: the correction pass's M̃ (see there).
+                for (a, m) in accs.iter_mut().zip(&m[lo..]) {
+                    a.kin.m = *m;
+                }
+            }
             finish_kinematics(sys, &this.ideal_h, lo, &accs, |a| &a.kin, |_| 1.0, out_ref);
             for (k, a) in accs.iter().enumerate() {
                 let i = lo + k;
