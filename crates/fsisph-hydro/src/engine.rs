@@ -292,12 +292,28 @@ pub(crate) fn pair_sums<const D: usize, K: Kernel<D>, A: Clone + Send + Sync>(
     zero: A,
     side: impl Fn(&mut A, usize, &Pair<D>) + Sync,
 ) -> Vec<A> {
-    PairCache::with_chunk(chunk).evaluate_sym(geo, false, shape, zero, |i, p, a, b, _| {
-        side(a, i, p);
-        if let Some(b) = b {
-            side(b, p.j, &p.seen_from_j(i));
+    // The loop of `PairCache::evaluate_sym` without a cache (the same chunks, visits and
+    // order of every sum, so the same bits), kept apart so that no test of a cache is left
+    // in the summations' pair loop.
+    let chunk = if chunk == 0 { SYM_CHUNK } else { chunk };
+    let mut accs = vec![zero; shape.1];
+    accs.par_chunks_mut(chunk).enumerate().for_each(|(b, acc)| {
+        let lo = b * chunk;
+        let hi = lo + acc.len();
+        for i in lo..hi {
+            geo.for_each_pair_sym(i, lo, hi, |p, both| {
+                if both {
+                    // j > i inside the chunk: two disjoint accumulators.
+                    let (a, b) = acc.split_at_mut(p.j - lo);
+                    side(&mut a[i - lo], i, p);
+                    side(&mut b[0], p.j, &p.seen_from_j(i));
+                } else {
+                    side(&mut acc[i - lo], i, p);
+                }
+            });
         }
-    })
+    });
+    accs
 }
 
 /// Real particles per chunk of a symmetric pair pass ([`PairGeometry::for_each_near_sym`]).
@@ -419,16 +435,6 @@ impl PairCache {
                 .map(|x| 4 * (x.js.capacity() + x.row_end.capacity()))
                 .sum::<usize>()
             + self.index.capacity() * std::mem::size_of::<PairIndex>()
-    }
-
-    /// An empty cache whose symmetric passes use chunks of `chunk` particles (0: the default
-    /// [`SYM_CHUNK`]); a formulation's passes without a cache of their own take one with the
-    /// formulation's chunk size, so that a test's chunk size reaches every pass.
-    pub fn with_chunk(chunk: usize) -> Self {
-        Self {
-            chunk,
-            ..Self::default()
-        }
     }
 
     /// Real particles per chunk of the symmetric passes.
