@@ -815,14 +815,27 @@ pub(crate) mod test_scene {
         b.ghosts.copy_scalar(n_real, &mut dudt0);
         let mut du = vec![0.0; n_real];
         f.compatible_dudt(&sys, &thermo, &v_half, &dudt0, &mut du);
-        Passes { out, du, rho }
+        let grad_v = f.velocity_gradient().to_vec();
+        assert_eq!(
+            grad_v.len(),
+            n_real,
+            "the formulation keeps ∇v of every real particle"
+        );
+        Passes {
+            out,
+            du,
+            rho,
+            grad_v,
+        }
     }
 
-    /// What [`passes`] returns: the derivatives, the compatible du/dt and the summed density.
+    /// What [`passes`] returns: the derivatives, the compatible du/dt, the summed density and
+    /// the formulation's velocity gradient.
     pub(crate) struct Passes {
         pub out: Derivatives<2>,
         pub du: Vec<f64>,
         pub rho: Vec<f64>,
+        pub grad_v: Vec<Tensor<2>>,
     }
 
     /// `run(chunk, cache)` (the pair passes of one formulation) for each of [`CASES`] against
@@ -852,7 +865,8 @@ pub(crate) mod test_scene {
             ("du/dt", g.dudt.clone(), s.dudt.clone()),
             ("drho/dt", g.drhodt.clone(), s.drhodt.clone()),
             ("dx/dt", v(&g.dxdt), v(&s.dxdt)),
-            ("grad v", t(&g.grad_v), t(&s.grad_v)),
+            ("div v", g.div_v.clone(), s.div_v.clone()),
+            ("grad v", t(&gather.grad_v), t(&sym.grad_v)),
             ("h ideal", g.h_ideal.clone(), s.h_ideal.clone()),
             ("max Q", g.max_q.clone(), s.max_q.clone()),
             ("compatible du/dt", du_g.clone(), du_s.clone()),

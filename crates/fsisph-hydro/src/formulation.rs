@@ -111,8 +111,12 @@ pub struct Derivatives<const D: usize> {
     pub drhodt: Vec<f64>,
     /// dx/dt (the velocity, or the XSPH velocity).
     pub dxdt: Vec<Vector<D>>,
-    /// Velocity gradient (∇v)_ab = ∂v_a/∂x_b, linearly corrected.
-    pub grad_v: Vec<Tensor<D>>,
+    /// Velocity divergence ∇·v = tr ∇v of the linearly corrected velocity gradient (the
+    /// time-step vote's divergence limit). The full gradient stays with the formulation, which
+    /// needs it at the next evaluation anyway ([`Formulation::velocity_gradient`]): keeping a
+    /// second copy per derivative set cost D² − 1 numbers per particle twice over (the
+    /// integrator holds two sets).
+    pub div_v: Vec<f64>,
     /// Deviatoric stress rate, for formulations with strength.
     pub dsdt: Option<Vec<SymTensor<D>>>,
     /// Ideal smoothing length for the next state update (spec §5.3).
@@ -131,7 +135,7 @@ impl<const D: usize> Derivatives<D> {
             dudt: vec![0.0; n],
             drhodt: vec![0.0; n],
             dxdt: vec![Vector::<D>::zeros(); n],
-            grad_v: vec![Tensor::<D>::zeros(); n],
+            div_v: vec![0.0; n],
             dsdt: None,
             h_ideal: vec![0.0; n],
             max_q: vec![0.0; n],
@@ -279,6 +283,13 @@ pub trait Formulation<const D: usize>: Send + Sync {
         derivs: &Derivatives<D>,
         cfl: f64,
     ) -> DtVote;
+
+    /// The linearly corrected velocity gradient (∇v)_ab = ∂v_a/∂x_b of the real particles from
+    /// the last evaluation (its trace is [`Derivatives::div_v`]); empty before the first
+    /// evaluation, and for a formulation that keeps none (the default).
+    fn velocity_gradient(&self) -> &[Tensor<D>] {
+        &[]
+    }
 }
 
 /// Owen (2014) weights for splitting a pair's work du between i and j: the share of i is
@@ -358,5 +369,8 @@ impl<const D: usize> Formulation<D> for Box<dyn Formulation<D>> {
         cfl: f64,
     ) -> DtVote {
         (**self).dt_vote(sys, thermo, derivs, cfl)
+    }
+    fn velocity_gradient(&self) -> &[Tensor<D>] {
+        (**self).velocity_gradient()
     }
 }

@@ -490,6 +490,10 @@ where
             out.dudt[i] = *du;
         }
         let rho = sys.particles.rho();
+        // Straight into the copy the next evaluation reads (emptied by the promotion).
+        let mut grad_v = std::mem::take(&mut self.grad_v_next);
+        grad_v.clear();
+        grad_v.resize(n_real, Tensor::<D>::zeros());
         finish_kinematics(
             sys,
             &self.ideal_h,
@@ -497,9 +501,10 @@ where
             &accs,
             |a| &a.2,
             |i| 1.0 / rho[i],
+            &mut grad_v,
             out,
         );
-        self.grad_v_next.clone_from(&out.grad_v);
+        self.grad_v_next = grad_v;
         crate::fsisph::kinematics::check_derivatives(sys, out)
     }
 
@@ -572,6 +577,10 @@ where
         self.grad_v_lag = v.pop().unwrap_or_default();
         self.balsara.extend_from_slice(&data[tensor_len + 1..]);
         Ok(())
+    }
+
+    fn velocity_gradient(&self) -> &[Tensor<D>] {
+        &self.grad_v_next
     }
 
     fn dt_vote(

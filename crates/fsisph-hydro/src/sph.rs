@@ -207,6 +207,7 @@ struct OutBlock<'a, const D: usize> {
     dudt: &'a mut [f64],
     drhodt: &'a mut [f64],
     dxdt: &'a mut [Vector<D>],
+    div_v: &'a mut [f64],
     grad_v: &'a mut [Tensor<D>],
     h_ideal: &'a mut [f64],
     max_q: &'a mut [f64],
@@ -220,14 +221,20 @@ fn take_front<'a, T>(s: &mut &'a mut [T], n: usize) -> &'a mut [T] {
     a
 }
 
-/// Split the outputs into blocks of `block` particles.
-fn out_blocks<const D: usize>(out: &mut Derivatives<D>, block: usize) -> Vec<OutBlock<'_, D>> {
+/// Split the outputs and the velocity gradient (the formulation's copy, one per real
+/// particle) into blocks of `block` particles.
+fn out_blocks<'a, const D: usize>(
+    out: &'a mut Derivatives<D>,
+    grad_v: &'a mut [Tensor<D>],
+    block: usize,
+) -> Vec<OutBlock<'a, D>> {
     let n = out.len();
     let mut dvdt = &mut out.dvdt[..];
     let mut dudt = &mut out.dudt[..];
     let mut drhodt = &mut out.drhodt[..];
     let mut dxdt = &mut out.dxdt[..];
-    let mut grad_v = &mut out.grad_v[..];
+    let mut div_v = &mut out.div_v[..];
+    let mut grad_v = grad_v;
     let mut h_ideal = &mut out.h_ideal[..];
     let mut max_q = &mut out.max_q[..];
     let mut max_vij = &mut out.max_vij[..];
@@ -240,6 +247,7 @@ fn out_blocks<const D: usize>(out: &mut Derivatives<D>, block: usize) -> Vec<Out
             dudt: take_front(&mut dudt, len),
             drhodt: take_front(&mut drhodt, len),
             dxdt: take_front(&mut dxdt, len),
+            div_v: take_front(&mut div_v, len),
             grad_v: take_front(&mut grad_v, len),
             h_ideal: take_front(&mut h_ideal, len),
             max_q: take_front(&mut max_q, len),
@@ -614,6 +622,10 @@ where
         } else {
             &mut no_pairs
         };
+        // The velocity gradient goes straight into the copy the next evaluation promotes.
+        let mut grad_v = std::mem::take(&mut self.grad_v_next);
+        grad_v.clear();
+        grad_v.resize(n_real, Tensor::<D>::zeros());
         let this = &*self;
         let geo = this.geometry(sys);
         let f = this.inputs(sys, thermo, &scratch);
@@ -679,7 +691,7 @@ where
         };
         let chunk = self.chunk;
         // Accumulators for one chunk at a time per rayon job (not one per particle).
-        out_blocks(out, chunk)
+        out_blocks(out, &mut grad_v, chunk)
             .into_par_iter()
             .zip(pair_store.par_iter_mut())
             .enumerate()
@@ -716,6 +728,7 @@ where
                         };
                     let g = corrected.unwrap_or(acc.a / rho[i]);
                     o.drhodt[k] = -rho[i] * g.trace();
+                    o.div_v[k] = g.trace();
                     o.grad_v[k] = g;
                     let z = match D {
                         1 => acc.moment,
@@ -737,7 +750,7 @@ where
         self.cache = cache;
         self.scratch = scratch;
         self.scratch_is_eval = true;
-        self.grad_v_next.clone_from(&out.grad_v);
+        self.grad_v_next = grad_v;
         crate::material::check_finite(part, sys.materials, "du/dt", &out.dudt)?;
         if let Some(i) = out
             .dvdt
@@ -903,6 +916,10 @@ where
         Ok(())
     }
 
+    fn velocity_gradient(&self) -> &[Tensor<D>] {
+        &self.grad_v_next
+    }
+
     fn dt_vote(
         &self,
         sys: &HydroSystem<'_, D>,
@@ -1013,7 +1030,7 @@ pub fn particle_dt_vote<const D: usize>(
     if d.max_q[i] > 0.0 {
         vote(ell / (d.max_q[i] / rho).sqrt(), "viscosity");
     }
-    let div = d.grad_v[i].trace().abs();
+    let div = d.div_v[i].abs();
     if div > 0.0 {
         vote(1.0 / div, "divergence");
     }

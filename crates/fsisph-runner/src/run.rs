@@ -173,9 +173,14 @@ pub enum AnyCheckpoint {
 impl AnyCheckpoint {
     /// Read `checkpoint.bin`.
     pub fn read(path: &Path) -> Result<Self, RunError> {
-        read_checkpoint(path).map_err(|e| RunError::BadFile {
-            path: path.to_path_buf(),
-            message: e.to_string(),
+        read_checkpoint(path).map_err(|e| {
+            // sph-io's errors already name the file; the run error names it once.
+            let text = e.to_string();
+            let prefix = format!("{}: ", path.display());
+            RunError::BadFile {
+                path: path.to_path_buf(),
+                message: text.strip_prefix(&prefix).unwrap_or(&text).to_string(),
+            }
         })
     }
 

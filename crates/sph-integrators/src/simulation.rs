@@ -579,8 +579,8 @@ where
                     + d.drhodt.capacity()
                     + d.h_ideal.capacity()
                     + d.max_q.capacity()
-                    + d.max_vij.capacity())
-                + std::mem::size_of::<sph_core::Tensor<D>>() * d.grad_v.capacity()
+                    + d.max_vij.capacity()
+                    + d.div_v.capacity())
                 + d.dsdt
                     .as_ref()
                     .map_or(0, |s| s.capacity() * std::mem::size_of::<SymTensor<D>>())
@@ -1340,7 +1340,7 @@ fn push_zero_derivative<const D: usize>(d: &mut Derivatives<D>, v: Vector<D>) {
     d.dudt.push(0.0);
     d.drhodt.push(0.0);
     d.dxdt.push(v);
-    d.grad_v.push(sph_core::Tensor::<D>::zeros());
+    d.div_v.push(0.0);
     if let Some(s) = d.dsdt.as_mut() {
         s.push(SymTensor::zeros());
     }
@@ -1362,7 +1362,7 @@ fn retain_derivatives<const D: usize>(d: &mut Derivatives<D>, keep: &[bool]) {
     retain_vec(&mut d.dudt, keep);
     retain_vec(&mut d.drhodt, keep);
     retain_vec(&mut d.dxdt, keep);
-    retain_vec(&mut d.grad_v, keep);
+    retain_vec(&mut d.div_v, keep);
     if let Some(s) = d.dsdt.as_mut() {
         retain_vec(s, keep);
     }

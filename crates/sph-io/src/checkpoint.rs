@@ -5,7 +5,7 @@
 //! | bytes  | content                                   |
 //! |--------|-------------------------------------------|
 //! | 0..8   | magic `FSISPHCK`                          |
-//! | 8..12  | container format version, u32 (= 1)      |
+//! | 8..12  | format version, u32 (= 2)                |
 //! | 12..20 | payload length in bytes, u64              |
 //! | 20..24 | CRC-32 (IEEE 802.3) of the payload, u32   |
 //! | 24..   | payload: `postcard` 1.x encoding of the state |
@@ -21,9 +21,13 @@ use std::path::Path;
 /// First eight bytes of every checkpoint.
 pub const CHECKPOINT_MAGIC: [u8; 8] = *b"FSISPHCK";
 
-/// Container format version this build writes and reads. (The payload's own schema is the
-/// caller's type; a change there shows up as a decoding error.)
-pub const CHECKPOINT_FORMAT_VERSION: u32 = 1;
+/// Format version this build writes and reads: the container's and the simulation state's
+/// schema together, so that a checkpoint of another build is refused with both versions named
+/// rather than failing deep in the decoder. 1: up to 2026-12-19; 2: the derivatives keep the
+/// velocity divergence instead of the full velocity gradient (which the formulation's own
+/// state already holds). A payload schema change that is not versioned still shows up as a
+/// decoding error.
+pub const CHECKPOINT_FORMAT_VERSION: u32 = 2;
 
 /// Header size in bytes.
 pub const CHECKPOINT_HEADER_LEN: usize = 24;
@@ -230,7 +234,7 @@ mod tests {
         assert_eq!(a, b);
         let bytes = std::fs::read(&p).unwrap();
         assert_eq!(&bytes[..8], b"FSISPHCK");
-        assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), 1);
+        assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), 2);
         assert_eq!(
             u64::from_le_bytes(bytes[12..20].try_into().unwrap()) as usize,
             bytes.len() - CHECKPOINT_HEADER_LEN
@@ -268,12 +272,12 @@ mod tests {
         ));
         // Version.
         let mut b = good.clone();
-        b[8..12].copy_from_slice(&2u32.to_le_bytes());
+        b[8..12].copy_from_slice(&1u32.to_le_bytes());
         assert!(matches!(
-            check(&b, "format version 2"),
+            check(&b, "format version 1, this build reads version 2"),
             IoError::VersionMismatch {
-                found: 2,
-                expected: 1,
+                found: 1,
+                expected: 2,
                 ..
             }
         ));

@@ -30,7 +30,7 @@ pub enum IoError {
         found: Vec<u8>,
     },
     /// The checkpoint was written in a container format this build does not read.
-    #[error("{}: checkpoint format version {found}, this build reads version {expected}", path.display())]
+    #[error("{}: checkpoint format version {found}, this build reads version {expected} (written by another build of fsisph: resume it with that build)", path.display())]
     VersionMismatch {
         /// The checkpoint file.
         path: PathBuf,

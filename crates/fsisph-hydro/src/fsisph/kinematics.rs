@@ -95,12 +95,14 @@ impl<const D: usize> KinAcc<D> {
     }
 }
 
-/// Fill grad_v (A M⁻¹ when M is well conditioned and there are more than 2^D neighbours,
-/// else A·`fallback(i)`), drhodt = −ρ tr(∇v), h_ideal, max_q, max_vij and dxdt = v.
+/// Fill `grad_v` (the formulation's copy, indexed like the real particles: A M⁻¹ when M is
+/// well conditioned and there are more than 2^D neighbours, else A·`fallback(i)`), and in
+/// `out` div_v = tr(∇v), drhodt = −ρ tr(∇v), h_ideal, max_q, max_vij and dxdt = v.
 /// `accs` holds the per-particle accumulators of the real particles `lo..lo + accs.len()`
 /// (a chunk or all of them) and `kin` picks the [`KinAcc`] out of one, so a formulation's
 /// larger accumulator needs no copy of its kinematic part (at 1e6 particles in 3-D that copy
 /// was 176 MB).
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn finish_kinematics<const D: usize, A: Sync>(
     sys: &HydroSystem<'_, D>,
     ideal: &IdealH,
@@ -108,6 +110,7 @@ pub(crate) fn finish_kinematics<const D: usize, A: Sync>(
     accs: &[A],
     kin: impl Fn(&A) -> &KinAcc<D> + Sync,
     fallback: impl Fn(usize) -> f64 + Sync,
+    grad_v: &mut [Tensor<D>],
     out: &mut Derivatives<D>,
 ) where
     Dim<D>: Dimension<D>,
@@ -116,12 +119,13 @@ pub(crate) fn finish_kinematics<const D: usize, A: Sync>(
     let (rho, h, vel) = (part.rho(), part.h(), part.vel());
     let two_d = 1usize << D;
     let range = lo..lo + accs.len();
-    out.grad_v[range.clone()]
+    grad_v[range.clone()]
         .par_iter_mut()
         .zip(out.drhodt[range.clone()].par_iter_mut())
+        .zip(out.div_v[range.clone()].par_iter_mut())
         .zip(accs)
         .enumerate()
-        .for_each(|(k, ((g, dr), a))| {
+        .for_each(|(k, (((g, dr), dv), a))| {
             let i = lo + k;
             let a = kin(a);
             let corrected = if a.n_nb > two_d && Dim::<D>::determinant(&a.m).abs() > 1e-10 {
@@ -130,7 +134,8 @@ pub(crate) fn finish_kinematics<const D: usize, A: Sync>(
                 None
             };
             *g = corrected.unwrap_or(a.a * fallback(i));
-            *dr = -rho[i] * g.trace();
+            *dv = g.trace();
+            *dr = -rho[i] * *dv;
         });
     out.h_ideal[range.clone()]
         .par_iter_mut()

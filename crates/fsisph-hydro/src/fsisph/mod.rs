@@ -1034,6 +1034,11 @@ where
             self.v_loop.clear();
         }
         let mut cache = std::mem::take(&mut self.cache);
+        // The velocity gradient goes straight into the copy the next evaluation reads (emptied
+        // by the promotion above, its storage kept).
+        let mut grad_v = std::mem::take(&mut self.grad_v_next);
+        grad_v.clear();
+        grad_v.resize(n_real, Tensor::<D>::zeros());
         let this = &*self;
         let vol = &this.vol;
         let vl = this.loop_velocities(sys);
@@ -1156,7 +1161,16 @@ where
                     a.kin.m = *m;
                 }
             }
-            finish_kinematics(sys, &this.ideal_h, lo, &accs, |a| &a.kin, |_| 1.0, out_ref);
+            finish_kinematics(
+                sys,
+                &this.ideal_h,
+                lo,
+                &accs,
+                |a| &a.kin,
+                |_| 1.0,
+                &mut grad_v,
+                out_ref,
+            );
             for (k, a) in accs.iter().enumerate() {
                 let i = lo + k;
                 out_ref.dvdt[i] = a.dv;
@@ -1243,7 +1257,7 @@ where
         } else {
             self.grad_p_next.clear();
         }
-        self.grad_v_next.clone_from(&out.grad_v);
+        self.grad_v_next = grad_v;
         kinematics::check_derivatives(sys, out)
     }
 
@@ -1409,6 +1423,10 @@ where
         self.smooth_lag = smooth_lag;
         self.smooth_next = smooth_next;
         Ok(())
+    }
+
+    fn velocity_gradient(&self) -> &[Tensor<D>] {
+        &self.grad_v_next
     }
 
     fn dt_vote(
