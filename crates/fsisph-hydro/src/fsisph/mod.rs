@@ -110,6 +110,8 @@ struct PairCore<const D: usize> {
     vsj: Vector<D>,
     d: f64,
     e_i: f64,
+    /// |v_i − v_j|², the same bits from either side (the time-step diagnostic).
+    vij2: f64,
 }
 
 /// The acceleration pieces of one pair.
@@ -152,6 +154,7 @@ impl<const D: usize> PairCore<D> {
             vsj: self.vsi,
             d: -self.d,
             e_i: e_j,
+            vij2: self.vij2,
         }
     }
 }
@@ -743,6 +746,7 @@ where
             vsj,
             d,
             e_i,
+            vij2: (sys.particles.vel()[i] - sys.particles.vel()[p.j]).norm_squared(),
         }
     }
 
@@ -1078,7 +1082,6 @@ where
                             cd * mass[ot] * (rho[ot] - rho[me]) * cb * hb * p.r_ij.dot(&gbar)
                                 / (rho[ot] * (p.r * p.r + DIFF_EPS2 * hb * hb));
                     }
-                    let v_ij = vel[me] - vel[ot];
                     if have_m {
                         acc.kin.add_weighted_except_m(
                             sys,
@@ -1087,7 +1090,7 @@ where
                             vol_ot,
                             &(dv_me * 2.0),
                             pa.q_i,
-                            v_ij.norm_squared(),
+                            core.vij2,
                             None,
                         );
                     } else {
@@ -1098,11 +1101,12 @@ where
                             vol_ot,
                             &(dv_me * 2.0),
                             pa.q_i,
-                            v_ij.norm_squared(),
+                            core.vij2,
                             None,
                         );
                     }
                     if strength && pa.same {
+                        let v_ij = vel[me] - vel[ot];
                         acc.a_loc -= (v_ij * p.grad_i.transpose()) * vol_ot;
                         acc.m_loc -= (p.r_ij * p.grad_i.transpose()) * vol_ot;
                     }
