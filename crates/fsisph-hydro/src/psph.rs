@@ -463,6 +463,7 @@ where
             } else {
                 None
             };
+            acc.2.add_m(p, m_ot);
             acc.2
                 .add_weighted(sys, me, p, m_ot, v, q, v.norm_squared(), ratio);
         };

@@ -39,33 +39,21 @@ impl<const D: usize> Default for KinAcc<D> {
 }
 
 impl<const D: usize> KinAcc<D> {
-    /// General form: A −= w δv ⊗ ∇W_i, M −= w r_ij ⊗ ∇W_i, plus the ideal-h moment and the
-    /// time-step diagnostics. `vol_ratio` overrides the volume ratio V_j/V_i = m_jρ_i/(m_iρ_j)
-    /// that weights other-material neighbours in the moment; `vij2` is |v_ij|² (for the
-    /// time-step diagnostic).
+    /// M −= w r_ij ⊗ ∇W_i, the matrix of the linear correction of the velocity gradient (a
+    /// pass that has it from an earlier pass over the same pairs in the same order, with the
+    /// same weights, skips it: FSISPH's linear gradient correction, whose M̃ is this M).
+    #[inline(always)]
+    pub fn add_m(&mut self, p: &Pair<D>, w: f64) {
+        self.m -= (p.r_ij * p.grad_i.transpose()) * w;
+    }
+
+    /// A −= w δv ⊗ ∇W_i (the velocity gradient's numerator; M is [`Self::add_m`]), plus the
+    /// ideal-h moment and the time-step diagnostics. `vol_ratio` overrides the volume ratio
+    /// V_j/V_i = m_jρ_i/(m_iρ_j) that weights other-material neighbours in the moment; `vij2` is
+    /// |v_ij|² (for the time-step diagnostic).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     pub fn add_weighted(
-        &mut self,
-        sys: &HydroSystem<'_, D>,
-        i: usize,
-        p: &Pair<D>,
-        w: f64,
-        dv: &Vector<D>,
-        q_i: f64,
-        vij2: f64,
-        vol_ratio: Option<f64>,
-    ) {
-        self.m -= (p.r_ij * p.grad_i.transpose()) * w;
-        self.add_weighted_except_m(sys, i, p, w, dv, q_i, vij2, vol_ratio);
-    }
-
-    /// [`Self::add_weighted`] without M, for a pass that already has M = −Σ w_j r_ij ⊗ ∇W_i
-    /// with the same weights from an earlier pass over the same pairs in the same order (the
-    /// same bits; FSISPH's linear gradient correction, whose M̃ is this M).
-    #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    pub fn add_weighted_except_m(
         &mut self,
         sys: &HydroSystem<'_, D>,
         i: usize,

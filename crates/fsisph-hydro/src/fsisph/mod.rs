@@ -1082,29 +1082,19 @@ where
                             cd * mass[ot] * (rho[ot] - rho[me]) * cb * hb * p.r_ij.dot(&gbar)
                                 / (rho[ot] * (p.r * p.r + DIFF_EPS2 * hb * hb));
                     }
-                    if have_m {
-                        acc.kin.add_weighted_except_m(
-                            sys,
-                            me,
-                            p,
-                            vol_ot,
-                            &(dv_me * 2.0),
-                            pa.q_i,
-                            core.vij2,
-                            None,
-                        );
-                    } else {
-                        acc.kin.add_weighted(
-                            sys,
-                            me,
-                            p,
-                            vol_ot,
-                            &(dv_me * 2.0),
-                            pa.q_i,
-                            core.vij2,
-                            None,
-                        );
+                    if !have_m {
+                        acc.kin.add_m(p, vol_ot);
                     }
+                    acc.kin.add_weighted(
+                        sys,
+                        me,
+                        p,
+                        vol_ot,
+                        &(dv_me * 2.0),
+                        pa.q_i,
+                        core.vij2,
+                        None,
+                    );
                     if strength && pa.same {
                         let v_ij = vel[me] - vel[ot];
                         acc.a_loc -= (v_ij * p.grad_i.transpose()) * vol_ot;
