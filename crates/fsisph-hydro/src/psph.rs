@@ -538,12 +538,21 @@ where
     }
 
     fn save_state(&self) -> Vec<f64> {
+        let mut out = Vec::new();
+        self.save_state_into(&mut out);
+        out
+    }
+
+    fn save_state_into(&self, out: &mut Vec<f64>) {
         // [lagged tensors..., balsara...]: the Balsara factors are computed at the start of an
         // evaluation and read by the compatible passes after it.
-        let mut out = save_tensors(&[&self.grad_v_lag, &self.grad_v_next]);
+        out.clear();
+        out.reserve_exact(
+            4 + (self.grad_v_lag.len() + self.grad_v_next.len()) * D * D + self.balsara.len(),
+        );
+        save_tensors(out, &[&self.grad_v_lag, &self.grad_v_next]);
         out.push(self.balsara.len() as f64);
         out.extend_from_slice(&self.balsara);
-        out
     }
 
     fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError> {

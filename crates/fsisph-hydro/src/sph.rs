@@ -870,20 +870,29 @@ where
     }
 
     fn save_state(&self) -> Vec<f64> {
+        let mut out = Vec::new();
+        self.save_state_into(&mut out);
+        out
+    }
+
+    fn save_state_into(&self, out: &mut Vec<f64>) {
         // Layout: [n_lag, n_next, n_balsara, lag tensors..., next tensors..., balsara...]
         // (tensors column-major). These are the fields the compatible passes after the last
         // evaluation read and that cannot be recomputed from the particles. (The pair cache
         // can: a restored run recomputes it, bitwise.)
-        let mut out = vec![
+        out.clear();
+        out.reserve_exact(
+            3 + (self.grad_v_lag.len() + self.grad_v_next.len()) * D * D + self.balsara.len(),
+        );
+        out.extend_from_slice(&[
             self.grad_v_lag.len() as f64,
             self.grad_v_next.len() as f64,
             self.balsara.len() as f64,
-        ];
+        ]);
         for t in self.grad_v_lag.iter().chain(&self.grad_v_next) {
             out.extend_from_slice(t.as_slice());
         }
         out.extend_from_slice(&self.balsara);
-        out
     }
 
     fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError> {

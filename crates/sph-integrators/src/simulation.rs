@@ -259,6 +259,9 @@ struct Scratch<const D: usize> {
     rho0: Vec<f64>,
     v: Vec<Vector<D>>,
     d0: Vec<f64>,
+    /// The formulation's state at the start of the step (`Formulation::save_state_into`),
+    /// what a failed step restores; reused from step to step.
+    formulation_state: Vec<f64>,
 }
 
 impl<const D: usize, F: Formulation<D>, S: NeighborSearch<D>> Simulation<D, F, S>
@@ -566,7 +569,7 @@ where
 
     /// Heap bytes of the simulation's own per-particle arrays, by part (capacities where the
     /// arrays are the simulation's, lengths for the particle set and the neighbour table):
-    /// `"particles"` (real and ghost), `"integrator"` (the last derivatives, du/dt, the
+    /// `"particles"` (real and ghost), `"integrator"` (the last derivatives, du/dt, the formulation-state copy a failed step restores, the
     /// leapfrog copies and the reusable step buffers), `"thermo"` (pressure, sound speed),
     /// `"neighbour table"` and `"search"` (the Verlet list's reference positions and radii
     /// plus the radii passed to it, from their documented layout). The formulation's own
@@ -593,7 +596,8 @@ where
                 + st.u_eval.capacity()
                 + sc.dudt.capacity()
                 + sc.rho0.capacity()
-                + sc.d0.capacity())
+                + sc.d0.capacity()
+                + sc.formulation_state.capacity())
             + v * (st.v_eval.capacity() + sc.v.capacity())
             + sc.base.len() * sc.base.bytes_per_particle()
             + 5 * self.ghosts.len();
@@ -940,7 +944,13 @@ where
         // which is also the RK2 start state) and the formulation's private state. The
         // integrator state is only replaced once a step has succeeded.
         self.snapshot_base();
-        let saved_formulation = self.formulation.save_state();
+        let mut saved_formulation = std::mem::take(&mut self.scratch.formulation_state);
+        self.formulation.save_state_into(&mut saved_formulation);
+        // Its length only changes with the particle count: keep at most 1/16 spare.
+        let keep = saved_formulation.len() + saved_formulation.len() / 16;
+        if saved_formulation.capacity() > keep + 64 {
+            saved_formulation.shrink_to(keep);
+        }
         let base = std::mem::take(&mut self.scratch.base);
         let result = match self.config.kind {
             IntegratorKind::Rk2 => self.step_rk2(&base, t_stop),
@@ -955,6 +965,7 @@ where
         match result {
             Ok(info) => {
                 self.scratch.base = base;
+                self.scratch.formulation_state = saved_formulation;
                 self.open_boundaries(info.dt);
                 Ok(info)
             }
@@ -962,6 +973,7 @@ where
                 self.roll_back(&base);
                 self.scratch.base = base;
                 let _ = self.formulation.restore_state(&saved_formulation);
+                self.scratch.formulation_state = saved_formulation;
                 self.search.invalidate();
                 // The formulation was reset to the last good evaluation: a leapfrog step must
                 // rebuild that evaluation's derived fields before its first kick.

@@ -212,15 +212,16 @@ pub(crate) fn lag_promote<const D: usize>(
 }
 
 /// Flatten tensor fields: [count, len_0, .., len_{k-1}, entries...] (column-major).
-pub(crate) fn save_tensors<const D: usize>(fields: &[&Vec<Tensor<D>>]) -> Vec<f64> {
-    let mut out = vec![fields.len() as f64];
+/// Appended to `out`, whose storage is reused (`Formulation::save_state_into`).
+pub(crate) fn save_tensors<const D: usize>(out: &mut Vec<f64>, fields: &[&Vec<Tensor<D>>]) {
+    out.push(fields.len() as f64);
     out.extend(fields.iter().map(|f| f.len() as f64));
+    out.reserve(fields.iter().map(|f| f.len() * D * D).sum());
     for f in fields {
         for t in f.iter() {
             out.extend_from_slice(t.as_slice());
         }
     }
-    out
 }
 
 /// Inverse of [`save_tensors`]; an empty slice gives `k` empty fields.

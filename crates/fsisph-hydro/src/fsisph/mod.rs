@@ -1299,8 +1299,33 @@ where
     }
 
     fn save_state(&self) -> Vec<f64> {
+        let mut out = Vec::new();
+        self.save_state_into(&mut out);
+        out
+    }
+
+    fn save_state_into(&self, out: &mut Vec<f64>) {
         // [tensor fields (grad_v lag/next)] then vectors/scalars with length prefixes.
-        let mut out = kinematics::save_tensors(&[&self.grad_v_lag, &self.grad_v_next]);
+        out.clear();
+        // The exact length, so that the first save allocates once (no doubling).
+        let (dd, vecs) = (
+            D * D,
+            [&self.normal_lag, &self.normal_next, &self.grad_p_lag],
+        );
+        out.reserve_exact(
+            3 + (self.grad_v_lag.len() + self.grad_v_next.len()) * dd
+                + vecs.iter().map(|v| 1 + v.len() * D).sum::<usize>()
+                + 1
+                + self.grad_p_next.len() * D
+                + 2
+                + self.smooth_lag.len()
+                + self.smooth_next.len()
+                + 1
+                + self.v_loop.len() * D
+                + 1
+                + self.corr.len() * dd,
+        );
+        kinematics::save_tensors(out, &[&self.grad_v_lag, &self.grad_v_next]);
         let mut push_vecs = |v: &Vec<Vector<D>>| {
             out.push(v.len() as f64);
             for x in v {
@@ -1328,7 +1353,6 @@ where
         for t in &self.corr {
             out.extend_from_slice(t.as_slice());
         }
-        out
     }
 
     fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError> {
