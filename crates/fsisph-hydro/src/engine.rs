@@ -815,6 +815,17 @@ pub(crate) mod test_scene {
         b.ghosts.copy_scalar(n_real, &mut dudt0);
         let mut du = vec![0.0; n_real];
         f.compatible_dudt(&sys, &thermo, &v_half, &dudt0, &mut du);
+        // save_state_into writes exactly what save_state returns, into a buffer that held
+        // something else (the integrator reuses one from step to step).
+        let mut saved = vec![f64::NAN; 7];
+        f.save_state_into(&mut saved);
+        let want = f.save_state();
+        assert!(want.len() > 7, "a state worth saving");
+        assert!(
+            saved.len() == want.len()
+                && saved.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits()),
+            "save_state_into differs from save_state"
+        );
         let grad_v = f.velocity_gradient().to_vec();
         assert_eq!(
             grad_v.len(),
