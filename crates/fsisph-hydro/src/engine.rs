@@ -823,7 +823,10 @@ pub(crate) mod test_scene {
         assert!(want.len() > 7, "a state worth saving");
         assert!(
             saved.len() == want.len()
-                && saved.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits()),
+                && saved
+                    .iter()
+                    .zip(&want)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
             "save_state_into differs from save_state"
         );
         let grad_v = f.velocity_gradient().to_vec();

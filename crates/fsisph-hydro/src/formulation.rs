@@ -256,17 +256,17 @@ pub trait Formulation<const D: usize>: Send + Sync {
 
     /// The formulation's private state that later steps depend on (e.g. the lagged velocity
     /// gradient of the viscosity), flattened, for bitwise-identical restarts.
-    fn save_state(&self) -> Vec<f64>;
+    fn save_state(&self) -> Vec<f64> {
+        let mut out = Vec::new();
+        self.save_state_into(&mut out);
+        out
+    }
 
     /// [`Formulation::save_state`] into `out` (cleared first), reusing its storage: the
     /// integrator saves the state before every step so that a failed step can be undone, and
     /// a fresh vector per step cost its page faults and regrowth copies every step (at 10⁶
-    /// particles the copy is ~0.2 GB). Must write exactly what `save_state` returns. The
-    /// default copies `save_state()`.
-    fn save_state_into(&self, out: &mut Vec<f64>) {
-        out.clear();
-        out.extend_from_slice(&self.save_state());
-    }
+    /// particles the copy is ~0.2 GB).
+    fn save_state_into(&self, out: &mut Vec<f64>);
 
     /// Heap bytes held by the formulation's own per-particle and per-pair arrays
     /// (capacities; the memory accounting of docs/performance.md).

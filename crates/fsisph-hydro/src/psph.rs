@@ -537,12 +537,6 @@ where
         );
     }
 
-    fn save_state(&self) -> Vec<f64> {
-        let mut out = Vec::new();
-        self.save_state_into(&mut out);
-        out
-    }
-
     fn save_state_into(&self, out: &mut Vec<f64>) {
         // [lagged tensors..., balsara...]: the Balsara factors are computed at the start of an
         // evaluation and read by the compatible passes after it.

@@ -869,12 +869,6 @@ where
         }
     }
 
-    fn save_state(&self) -> Vec<f64> {
-        let mut out = Vec::new();
-        self.save_state_into(&mut out);
-        out
-    }
-
     fn save_state_into(&self, out: &mut Vec<f64>) {
         // Layout: [n_lag, n_next, n_balsara, lag tensors..., next tensors..., balsara...]
         // (tensors column-major). These are the fields the compatible passes after the last

@@ -1298,12 +1298,6 @@ where
         }
     }
 
-    fn save_state(&self) -> Vec<f64> {
-        let mut out = Vec::new();
-        self.save_state_into(&mut out);
-        out
-    }
-
     fn save_state_into(&self, out: &mut Vec<f64>) {
         // [tensor fields (grad_v lag/next)] then vectors/scalars with length prefixes.
         out.clear();

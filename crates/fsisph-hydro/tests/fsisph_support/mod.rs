@@ -149,8 +149,8 @@ where
     ) {
         delegate!(self, f => f.compatible_dudt(sys, thermo, v_half, dudt0, out))
     }
-    fn save_state(&self) -> Vec<f64> {
-        delegate!(self, f => f.save_state())
+    fn save_state_into(&self, out: &mut Vec<f64>) {
+        delegate!(self, f => f.save_state_into(out))
     }
     fn memory_bytes(&self) -> usize {
         delegate!(self, f => Formulation::memory_bytes(f))
