@@ -569,8 +569,9 @@ where
 
     /// Heap bytes of the simulation's own per-particle arrays, by part (capacities where the
     /// arrays are the simulation's, lengths for the particle set and the neighbour table):
-    /// `"particles"` (real and ghost), `"integrator"` (the last derivatives, du/dt, the formulation-state copy a failed step restores, the
-    /// leapfrog copies and the reusable step buffers), `"thermo"` (pressure, sound speed),
+    /// `"particles"` (real and ghost), `"integrator"` (the last derivatives, du/dt, the copy
+    /// of the formulation state a failed step restores, the leapfrog copies and the reusable
+    /// step buffers), `"thermo"` (pressure, sound speed),
     /// `"neighbour table"` and `"search"` (the Verlet list's reference positions and radii
     /// plus the radii passed to it, from their documented layout). The formulation's own
     /// arrays are not included (the formulation trait does not report them).
@@ -946,11 +947,6 @@ where
         self.snapshot_base();
         let mut saved_formulation = std::mem::take(&mut self.scratch.formulation_state);
         self.formulation.save_state_into(&mut saved_formulation);
-        // Its length only changes with the particle count: keep at most 1/16 spare.
-        let keep = saved_formulation.len() + saved_formulation.len() / 16;
-        if saved_formulation.capacity() > keep + 64 {
-            saved_formulation.shrink_to(keep);
-        }
         let base = std::mem::take(&mut self.scratch.base);
         let result = match self.config.kind {
             IntegratorKind::Rk2 => self.step_rk2(&base, t_stop),
