@@ -6,7 +6,12 @@
 //! cargo run --release -p fsisph-runner --example perf_step -- \
 //!     [formulation=sph|psph|fsisph] [dim=2|3] [n=PER_AXIS] [steps=S] [threads=T]
 //!     [scene=fluid|two|solid] [n_per_h=X] [preset=fsisph-hllc|fsisph-paper] [cache|nocache] [linear|nolinear]
+//!     ['options=KEY = VALUE, ...']
 //! ```
+//!
+//! `options` adds entries to FSISPH's `[fsisph] options` table (scene-file syntax, e.g.
+//! `'options=energy_diffusion = 0.0, viscosity_reduction = "off"'`), so the cost of each
+//! part of the interface model can be measured on its own.
 //!
 //! `cache` / `nocache` turn the formulation's pair cache for the compatible-energy pass on /
 //! off; without either the formulation's default holds (on for PSPH and FSISPH since
@@ -50,6 +55,8 @@ struct Args {
     cache: bool,
     /// `Some(on)` overrides the preset's linear gradient correction.
     linear: Option<bool>,
+    /// Extra `[fsisph] options` entries, verbatim.
+    options: String,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -64,6 +71,7 @@ fn parse_args() -> Result<Args, String> {
         preset: "fsisph-hllc".into(),
         cache: false,
         linear: None,
+        options: String::new(),
     };
     let mut cache = None;
     for arg in std::env::args().skip(1) {
@@ -95,9 +103,10 @@ fn parse_args() -> Result<Args, String> {
             "scene" => a.scene = v.into(),
             "n_per_h" => a.n_per_h = num("expected h/dx > 0")?,
             "preset" => a.preset = v.into(),
+            "options" => a.options = v.into(),
             _ => {
                 return Err(format!(
-                    "unknown key `{k}` (allowed: formulation, dim, n, steps, threads, scene, n_per_h, preset, cache, nocache, linear, nolinear)"
+                    "unknown key `{k}` (allowed: formulation, dim, n, steps, threads, scene, n_per_h, preset, options, cache, nocache, linear, nolinear)"
                 ));
             }
         }
@@ -143,11 +152,16 @@ fn scene_text(a: &Args) -> String {
     if a.formulation == "fsisph" {
         let _ = write!(
             s,
-            "[fsisph]\npreset = \"{}\"\noptions = {{ pair_cache = {}{} }}\n\n",
+            "[fsisph]\npreset = \"{}\"\noptions = {{ pair_cache = {}{}{} }}\n\n",
             a.preset,
             a.cache,
             a.linear
-                .map_or(String::new(), |on| format!(", linear_correction = {on}"))
+                .map_or(String::new(), |on| format!(", linear_correction = {on}")),
+            if a.options.is_empty() {
+                String::new()
+            } else {
+                format!(", {}", a.options)
+            }
         );
     }
     let list = |v: &[String]| format!("[{}]", v.join(", "));

@@ -131,9 +131,9 @@ struct PairAccel<const D: usize> {
 }
 
 impl<const D: usize> PairCore<D> {
-    /// The pair seen from j, given j's consistent work `e_j` (as [`Fsisph::compatible_pieces`]
-    /// computes it): exactly the bits j's own `pair_core` gives. The gradients and
-    /// accelerations change sign and swap (C·(−g) = −(C·g), the stress and viscosity are
+    /// The pair seen from j, given j's consistent work `e_j` (as [`Fsisph::e_j`] computes
+    /// it): exactly the bits j's own `pair_core` gives. The gradients and accelerations
+    /// change sign and swap (C·(−g) = −(C·g), the stress and viscosity are
     /// symmetric in i and j), the interface velocities swap, the diffusion is antisymmetric
     /// (spec §1.5, the property tests of the interface model).
     #[inline(always)]
@@ -357,21 +357,35 @@ where
         }
         let di = 0.5 * self.grad_p_lag[i].dot(r_ij);
         let dj = 0.5 * self.grad_p_lag[j].dot(r_ij);
-        let d0s = if d0.abs() < TINY {
+        let b = if d0.abs() < TINY {
             TINY.copysign(d0)
         } else {
             d0
         };
-        // van Leer of x_k = 2 d_k/d0: VL(x) = 4x/(1 + x)² (≤ 1) for x > 0, else 0; 1/d0 once.
-        let t = 1.0 / d0s;
-        let lim = |x: f64| {
-            if x > 0.0 {
-                (4.0 * x / ((1.0 + x) * (1.0 + x))).min(1.0)
-            } else {
-                0.0
+        // van Leer of x_k = 2 d_k/d0: VL(x) = 4x/(1 + x)² (≤ 1) for x > 0, else 0. With
+        // a_k = 2 d_k and b = d0 that is 4 a_k b/(a_k + b)² for a_k b > 0, and the mean of the
+        // two terms φ = 2b (a_i S_j + a_j S_i)/(S_i S_j), S_k = (a_k + b)², takes one division
+        // instead of three (divisions dominated this path's cost). Seen from j, a_i and a_j
+        // swap and change sign with b, so every product and sum below has the same bits and φ
+        // is symmetric. |a_k + b| ≥ |b| ≥ TINY where a_k b > 0, so S_i S_j cannot underflow;
+        // an overflowing product (pressures beyond ~1e75) takes the per-term form.
+        let (ai, aj) = (2.0 * di, 2.0 * dj);
+        let (pi, pj) = (ai * b > 0.0, aj * b > 0.0);
+        let (si, sj) = ((ai + b) * (ai + b), (aj + b) * (aj + b));
+        let phi = match (pi, pj) {
+            (false, false) => 0.0,
+            (true, false) => 2.0 * ai * b / si,
+            (false, true) => 2.0 * aj * b / sj,
+            (true, true) => {
+                let den = si * sj;
+                if den.is_finite() {
+                    2.0 * b * (ai * sj + aj * si) / den
+                } else {
+                    2.0 * ai * b / si + 2.0 * aj * b / sj
+                }
             }
-        };
-        let phi = 0.5 * (lim(2.0 * di * t) + lim(2.0 * dj * t));
+        }
+        .min(1.0);
         (yi - phi * di, yj + phi * dj)
     }
 
@@ -684,16 +698,18 @@ where
             let (ci, cj) = (thermo.sound_speed[i], thermo.sound_speed[j]);
             if ci > TINY && cj > TINY {
                 let cb = 0.5 * (ci + cj);
-                let coeff = if same {
-                    c_rho * (1.0 + ((vi - vj).dot(&r_hat) / cb).clamp(-1.0, 0.0))
+                // coeff·c̄ with coeff = C_ρ(1 + clamp(v_ij·r̂/c̄, −1, 0)) written as
+                // C_ρ(c̄ + clamp(v_ij·r̂, −c̄, 0)): the same value without a division.
+                let coeff_c = if same {
+                    c_rho * (cb + (vi - vj).dot(&r_hat).clamp(-cb, 0.0))
                 } else if method == InterfaceMethod::Hllc {
                     0.0
                 } else {
-                    1.0
+                    cb
                 };
                 let jump =
                     ((recon.1 - recon.0) / (self.modulus[i] + self.modulus[j])).clamp(-0.25, 0.25);
-                let shift = r_hat * (coeff * cb * jump);
+                let shift = r_hat * (coeff_c * jump);
                 vsi += shift;
                 vsj += shift;
             }
@@ -701,22 +717,27 @@ where
         (vsi, vsj)
     }
 
-    /// The compatible-energy share of pair (i, j) for i, affine in the pair work
-    /// w = v_ij^½·A_ij: share = α w + β (diffusion `d` included), from the consistent works
-    /// e_i, e_j. Paper eq. 13: f_ij = w/(e_i + e_j), share e_i f_ij = (e_i/Σe) w, where Σe is
-    /// not too small (else the defect split); spec §1.7: e_i + w_i (w − Σe), w_i + w_j = 1
-    /// exactly (computed in index order). Both views of a pair sum to w up to round-off.
+    /// The compatible-energy shares of pair (i, j) for i and for j, each affine in the pair
+    /// work w = v_ij^½·A_ij: share = α w + β (diffusion `d` included), from the consistent
+    /// works e_i, e_j; returns [α_i, β_i, α_j, β_j]. Paper eq. 13: f_ij = w/(e_i + e_j), share
+    /// e_i f_ij = (e_i/Σe) w, where Σe is not too small (else the defect split); spec §1.7:
+    /// e_i + w_i (w − Σe), w_i + w_j = 1 exactly (computed in index order). j's pair are the
+    /// bits j's own view (j, i, e_j, e_i, −d) gives; the two shares sum to w up to round-off.
     #[inline(always)]
-    fn partition(&self, i: usize, j: usize, e_i: f64, e_j: f64, d: f64) -> (f64, f64) {
+    fn partition(&self, i: usize, j: usize, e_i: f64, e_j: f64, d: f64) -> [f64; 4] {
         let sum = e_i + e_j;
         let paper = self.config.energy_partition == EnergyPartition::PaperFij;
         if paper && sum != 0.0 && sum.abs() > FIJ_GUARD * (e_i.abs() + e_j.abs()) {
-            (e_i / sum, d)
+            [e_i / sum, d, e_j / sum, -d]
         } else {
             let (ea, eb) = if i < j { (e_i, e_j) } else { (e_j, e_i) };
             let wa = (ea.abs() + TINY) / (ea.abs() + eb.abs() + 2.0 * TINY);
-            let w_i = if i < j { wa } else { 1.0 - wa };
-            (w_i, (e_i - w_i * sum) + d)
+            let (w_i, w_j) = if i < j {
+                (wa, 1.0 - wa)
+            } else {
+                (1.0 - wa, wa)
+            };
+            [w_i, (e_i - w_i * sum) + d, w_j, (e_j - w_j * sum) - d]
         }
     }
 
@@ -750,14 +771,6 @@ where
         }
     }
 
-    /// The (α, β) of [`Self::partition`] of a pair (neighbour `j`) from its [`PairCore`]: with
-    /// A_ij = −(a_i + a_j), what the compatible pass needs of it.
-    #[inline(always)]
-    fn compatible_pieces(&self, i: usize, j: usize, c: &PairCore<D>, vl: &[Vector<D>]) -> [f64; 2] {
-        let (alpha, beta) = self.partition(i, j, c.e_i, Self::e_j(j, c, vl), c.d);
-        [alpha, beta]
-    }
-
     /// j's consistent work e_j = −2 a_j·(v*_j − v_j) of a pair seen from i: the bits j's own
     /// `pair_core` gives as its e_i ((−a)·(v − v*) = a·(v* − v) termwise, exactly).
     #[inline(always)]
@@ -777,9 +790,7 @@ where
         buf: &mut Vec<f64>,
     ) {
         buf.extend_from_slice((-(c.pa.a_i + c.pa.a_j)).as_slice());
-        buf.extend_from_slice(&self.compatible_pieces(i, j, c, vl));
-        let cj = c.seen_from_j(Self::e_j(j, c, vl));
-        buf.extend_from_slice(&self.compatible_pieces(j, i, &cj, vl));
+        buf.extend_from_slice(&self.partition(i, j, c.e_i, Self::e_j(j, c, vl), c.d));
     }
 
     /// Energy diffusion per unit partner mass (paper eq. 23), antisymmetric under i ↔ j.
