@@ -9,8 +9,12 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 N=${1:-48}
 S=${2:-4}
-BIN=target/perf-bin
-scripts/perf-build.sh
+# valgrind cannot run AVX-512 instructions, which the host-CPU build of .cargo/config.toml
+# may contain: these binaries are built for generic x86-64 in their own target directory
+# (the same results bit for bit; docs/performance.md, "Code generation for the host CPU").
+export RUSTFLAGS="-C target-cpu=x86-64" CARGO_TARGET_DIR=target/generic
+BIN=target/generic/perf-bin
+PERF_BIN=$BIN scripts/perf-build.sh
 ir() { # binary, then perf_step arguments: instructions of the whole process
   valgrind --tool=callgrind --callgrind-out-file=/dev/null "$BIN/$1" "${@:2}" 2>&1 \
     | sed -n 's/^==[0-9]*== Collected : //p'
