@@ -181,6 +181,99 @@ struct Acc<const D: usize> {
     n_iface: usize,
 }
 
+/// What one side's sums of a force-loop pair read besides the pair: the particle fields and the
+/// loop's switches ([`Fsisph::evaluate`]). A method rather than a closure so that both sides'
+/// calls are inlined (`#[inline(always)]`; a closure this size was left out of line, and the
+/// side seen from j was then built in memory), with the same expression for both sides.
+struct SideSums<'a, const D: usize> {
+    sys: &'a HydroSystem<'a, D>,
+    thermo: &'a Thermo,
+    mass: &'a [f64],
+    rho: &'a [f64],
+    h: &'a [f64],
+    vel: &'a [Vector<D>],
+    vl: &'a [Vector<D>],
+    vol: &'a [f64],
+    normal_lag: &'a [Vector<D>],
+    cd: f64,
+    have_m: bool,
+    strength: bool,
+    need_gp: bool,
+    multi: bool,
+    smooth: bool,
+}
+
+impl<const D: usize> SideSums<'_, D> {
+    /// One side's sums of a pair, seen from `me` (`p` and `core` seen from `me`).
+    #[inline(always)]
+    fn add(&self, acc: &mut Acc<D>, me: usize, p: &Pair<D>, core: &PairCore<D>) {
+        let SideSums {
+            sys,
+            thermo,
+            mass,
+            rho,
+            h,
+            vel,
+            vl,
+            vol,
+            cd,
+            have_m,
+            strength,
+            need_gp,
+            multi,
+            smooth,
+            ..
+        } = *self;
+        let ot = p.j;
+        let pa = &core.pa;
+        acc.dv += (pa.a_i + pa.a_j) * mass[ot];
+        let dv_me = vl[me] - core.vsi;
+        // Consistent work (eq. 12, sign corrected) plus energy diffusion (eq. 23).
+        acc.du += mass[ot] * (core.e_i + core.d);
+        let vol_ot = vol[ot];
+        acc.div += vol_ot * dv_me.dot(&pa.g_i);
+        if pa.same && cd > 0.0 {
+            // Paper eq. 22.
+            let hb = 0.5 * (h[me] + h[ot]);
+            let cb = 0.5 * (thermo.sound_speed[me] + thermo.sound_speed[ot]);
+            let gbar = (p.grad_i + p.grad_j) * 0.5;
+            acc.drho_diff -= cd * mass[ot] * (rho[ot] - rho[me]) * cb * hb * p.r_ij.dot(&gbar)
+                / (rho[ot] * (p.r * p.r + DIFF_EPS2 * hb * hb));
+        }
+        if !have_m {
+            acc.kin.add_m(p, vol_ot);
+        }
+        acc.kin
+            .add_weighted(sys, me, p, vol_ot, &(dv_me * 2.0), pa.q_i, core.vij2, None);
+        if strength && pa.same {
+            let v_ij = vel[me] - vel[ot];
+            acc.a_loc -= (v_ij * p.grad_i.transpose()) * vol_ot;
+            acc.m_loc -= (p.r_ij * p.grad_i.transpose()) * vol_ot;
+        }
+        if need_gp {
+            acc.gp -= p.grad_i * (vol_ot * (thermo.pressure[me] - thermo.pressure[ot]));
+        }
+        if multi {
+            if !pa.same {
+                // Eq. 24 with the corrected sign: ∇W points towards the
+                // neighbour, so the sum over the other material points out of
+                // this particle's material.
+                acc.normal += p.grad_i * vol_ot;
+                acc.n_iface += 1;
+            }
+            if smooth {
+                let (ni, nj) = (self.normal_lag[me], self.normal_lag[ot]);
+                if ni != Vector::<D>::zeros() && nj != Vector::<D>::zeros() {
+                    let s = if pa.same { 1.0 } else { -1.0 };
+                    let w = vol_ot * 0.5 * (p.w_i + p.w_j);
+                    acc.sm_num += w * (s * ni.dot(&nj)).max(0.0);
+                    acc.sm_den += w;
+                }
+            }
+        }
+    }
+}
+
 impl<const D: usize> Default for Acc<D> {
     fn default() -> Self {
         Self {
@@ -1075,63 +1168,22 @@ where
             ($full:literal) => {{
                 let (multi, strength, smooth) =
                     ($full && multi, $full && strength, $full && smooth);
-                let side = move |acc: &mut Acc<D>, me: usize, p: &Pair<D>, core: &PairCore<D>| {
-                    let ot = p.j;
-                    let pa = &core.pa;
-                    acc.dv += (pa.a_i + pa.a_j) * mass[ot];
-                    let dv_me = vl[me] - core.vsi;
-                    // Consistent work (eq. 12, sign corrected) plus energy diffusion (eq. 23).
-                    acc.du += mass[ot] * (core.e_i + core.d);
-                    let vol_ot = vol[ot];
-                    acc.div += vol_ot * dv_me.dot(&pa.g_i);
-                    if pa.same && cd > 0.0 {
-                        // Paper eq. 22.
-                        let hb = 0.5 * (h[me] + h[ot]);
-                        let cb = 0.5 * (thermo.sound_speed[me] + thermo.sound_speed[ot]);
-                        let gbar = (p.grad_i + p.grad_j) * 0.5;
-                        acc.drho_diff -=
-                            cd * mass[ot] * (rho[ot] - rho[me]) * cb * hb * p.r_ij.dot(&gbar)
-                                / (rho[ot] * (p.r * p.r + DIFF_EPS2 * hb * hb));
-                    }
-                    if !have_m {
-                        acc.kin.add_m(p, vol_ot);
-                    }
-                    acc.kin.add_weighted(
-                        sys,
-                        me,
-                        p,
-                        vol_ot,
-                        &(dv_me * 2.0),
-                        pa.q_i,
-                        core.vij2,
-                        None,
-                    );
-                    if strength && pa.same {
-                        let v_ij = vel[me] - vel[ot];
-                        acc.a_loc -= (v_ij * p.grad_i.transpose()) * vol_ot;
-                        acc.m_loc -= (p.r_ij * p.grad_i.transpose()) * vol_ot;
-                    }
-                    if need_gp {
-                        acc.gp -= p.grad_i * (vol_ot * (thermo.pressure[me] - thermo.pressure[ot]));
-                    }
-                    if multi {
-                        if !pa.same {
-                            // Eq. 24 with the corrected sign: ∇W points towards the
-                            // neighbour, so the sum over the other material points out of
-                            // this particle's material.
-                            acc.normal += p.grad_i * vol_ot;
-                            acc.n_iface += 1;
-                        }
-                        if smooth {
-                            let (ni, nj) = (this.normal_lag[me], this.normal_lag[ot]);
-                            if ni != Vector::<D>::zeros() && nj != Vector::<D>::zeros() {
-                                let s = if pa.same { 1.0 } else { -1.0 };
-                                let w = vol_ot * 0.5 * (p.w_i + p.w_j);
-                                acc.sm_num += w * (s * ni.dot(&nj)).max(0.0);
-                                acc.sm_den += w;
-                            }
-                        }
-                    }
+                let side = SideSums {
+                    sys,
+                    thermo,
+                    mass,
+                    rho,
+                    h,
+                    vel,
+                    vl,
+                    vol,
+                    normal_lag: &this.normal_lag,
+                    cd,
+                    have_m,
+                    strength,
+                    need_gp,
+                    multi,
+                    smooth,
                 };
                 move |i: usize,
                       p: &Pair<D>,
@@ -1142,10 +1194,10 @@ where
                     if let Some(c) = cache {
                         this.compatible_values(i, p.j, &core, vl, c);
                     }
-                    side(acc_i, i, p, &core);
+                    side.add(acc_i, i, p, &core);
                     if let Some(acc_j) = acc_j {
                         let cj = core.seen_from_j(Self::e_j(p.j, &core, vl));
-                        side(acc_j, p.j, &p.seen_from_j(i), &cj);
+                        side.add(acc_j, p.j, &p.seen_from_j(i), &cj);
                     }
                 }
             }};
