@@ -256,6 +256,50 @@ where
     }
 }
 
+/// Per-particle sums of PSPH's force loop: dv/dt, du/dt and the kinematic sums.
+type Acc<const D: usize> = (Vector<D>, f64, KinAcc<D>);
+
+impl<const D: usize, K: Kernel<D>, Q: ArtificialViscosity<D>> Psph<D, K, Q>
+where
+    Dim<D>: Dimension<D>,
+{
+    /// One side's sums of a force-loop pair, seen from `me` (`p` seen from `me`, `delta` the
+    /// pair's acceleration factor and `v` the velocity difference seen from `me`): one
+    /// expression for both sides, so a pair visited once gives j the bits of j's own visit.
+    /// A method, not a closure, so that both calls are inlined (the closure was left out of
+    /// line).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn side_sums(
+        &self,
+        sys: &HydroSystem<'_, D>,
+        acc: &mut Acc<D>,
+        me: usize,
+        p: &Pair<D>,
+        delta: &Vector<D>,
+        coef: f64,
+        v: &Vector<D>,
+        q: f64,
+    ) {
+        let (mass, mat) = (sys.particles.mass(), sys.particles.material());
+        let m_ot = mass[p.j];
+        acc.0 -= delta * m_ot;
+        acc.1 += m_ot * coef * v.dot(&p.grad_i);
+        // PSPH's volume element is (γ−1) m u / P̄ (the pressure-energy form), not m/ρ with
+        // the smeared summation density: use it for the ideal-h weighting of other-material
+        // neighbours (only those: three divisions saved per pair within a material).
+        let ratio = if mat[p.j] != mat[me] {
+            let vr = self.volume(sys, p.j) / self.volume(sys, me);
+            (vr.is_finite() && vr > 0.0).then_some(vr)
+        } else {
+            None
+        };
+        acc.2.add_m(p, m_ot);
+        acc.2
+            .add_weighted(sys, me, p, m_ot, v, q, v.norm_squared(), ratio);
+    }
+}
+
 impl<const D: usize, K: Kernel<D>, Q: ArtificialViscosity<D>> Formulation<D> for Psph<D, K, Q>
 where
     Dim<D>: Dimension<D>,
@@ -435,38 +479,10 @@ where
         self.promote_velocity_gradient(sys, thermo);
         crate::engine::fill_inv_h(sys.particles.h(), &mut self.inv_h);
         let geo = PairGeometry::of(sys, &self.kernel).with_inv_h(&self.inv_h);
-        let mass = sys.particles.mass();
-        let mat = sys.particles.material();
         let mut cache = std::mem::take(&mut self.cache);
         let this = &*self;
-        // One side's sums, seen from `me` (`p` seen from `me`, Δ and v_ij too): one
-        // expression for both sides of a pair, so a pair visited once gives j exactly the
+        // Both sides of a pair through `side_sums`, so a pair visited once gives j exactly the
         // bits of j's own visit.
-        type Acc<const D: usize> = (Vector<D>, f64, KinAcc<D>);
-        let side = |acc: &mut Acc<D>,
-                    me: usize,
-                    p: &Pair<D>,
-                    delta: &Vector<D>,
-                    coef: f64,
-                    v: &Vector<D>,
-                    q: f64| {
-            let m_ot = mass[p.j];
-            acc.0 -= delta * m_ot;
-            acc.1 += m_ot * coef * v.dot(&p.grad_i);
-            // PSPH's volume element is (γ−1) m u / P̄ (the pressure-energy form), not
-            // m/ρ with the smeared summation density: use it for the ideal-h weighting of
-            // other-material neighbours (only those: three divisions saved per pair within
-            // a material).
-            let ratio = if mat[p.j] != mat[me] {
-                let vr = this.volume(sys, p.j) / this.volume(sys, me);
-                (vr.is_finite() && vr > 0.0).then_some(vr)
-            } else {
-                None
-            };
-            acc.2.add_m(p, m_ot);
-            acc.2
-                .add_weighted(sys, me, p, m_ot, v, q, v.norm_squared(), ratio);
-        };
         let zero: Acc<D> = (Vector::<D>::zeros(), 0.0, KinAcc::<D>::default());
         let accs = cache.evaluate_sym(
             &geo,
@@ -478,10 +494,10 @@ where
                 if let Some(c) = cache {
                     c.extend_from_slice(t.delta.as_slice());
                 }
-                side(acc_i, i, p, &t.delta, t.coef_i, &t.v_ij, t.q_i);
+                this.side_sums(sys, acc_i, i, p, &t.delta, t.coef_i, &t.v_ij, t.q_i);
                 if let Some(acc_j) = acc_j {
                     let pj = p.seen_from_j(i);
-                    side(acc_j, p.j, &pj, &-t.delta, t.coef_j, &-t.v_ij, t.q_j);
+                    this.side_sums(sys, acc_j, p.j, &pj, &-t.delta, t.coef_j, &-t.v_ij, t.q_j);
                 }
             },
         );

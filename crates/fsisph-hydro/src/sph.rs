@@ -417,6 +417,56 @@ where
         );
     }
 
+    /// One side's sums of a force-loop pair, seen from `me` with neighbour `ot` (r = r_me −
+    /// r_ot, v = v_me − v_ot, `t` me's side of the pair, `w_ot` W with the other side's h): the
+    /// same expression serves i and j, so a pair visited once gives j exactly the bits j's own
+    /// visit would (engine::PairGeometry::for_each_near_sym). A method, not a closure, so that
+    /// both calls are inlined (the closure was left out of line).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn side_sums(
+        &self,
+        sys: &HydroSystem<'_, D>,
+        acc: &mut Acc<D>,
+        me: usize,
+        ot: usize,
+        r: &Vector<D>,
+        v: &Vector<D>,
+        s: f64,
+        t: &Side,
+        w_ot: f64,
+    ) {
+        let part = sys.particles;
+        let (mass, rho, mat) = (part.mass(), part.rho(), part.material());
+        let xsph = self.config.xsph;
+        let m_ot = mass[ot];
+        acc.dv -= r * (m_ot * s);
+        // du_i = Σ m_j (P_i/(Ω_i ρ_i²) + ½Π_i) v_ij·∇W_i (spec §3.1).
+        acc.du += m_ot * t.coef * (t.g * v.dot(r));
+        // Linearly corrected gradient pieces: A = −Σ m_j v_ij ⊗ ∇W_i,
+        // M = −Σ m_j r_ij ⊗ ∇W_i (spec §3.1, continuity).
+        let mg = m_ot * t.g;
+        acc.a -= (v * r.transpose()) * mg;
+        acc.m -= (r * r.transpose()) * mg;
+        if t.w > 0.0 {
+            acc.n_nb += 1;
+        }
+        // Ideal-h moment, f_ij = 1 within a material, volume ratio across (§5.3).
+        let fm = if mat[me] == mat[ot] {
+            1.0
+        } else {
+            m_ot * rho[me] / (mass[me] * rho[ot])
+        };
+        acc.moment += fm * t.dwdq.abs();
+        acc.max_q = acc.max_q.max(t.q);
+        acc.max_vij = acc.max_vij.max(v.norm_squared());
+        if xsph != 0.0 {
+            let w = 0.5 * (mass[me] / rho[me] * t.w + m_ot / rho[ot] * w_ot);
+            acc.xsph += v * w;
+            acc.xsph_w += w;
+        }
+    }
+
     /// The compatible du/dt of the real particles of one chunk (particles `i0..i0 +
     /// out.len()`), with the pair scalars `s(i, j, r_ij, r²)` asked for in the evaluation's
     /// visiting order ([`PairGeometry::for_each_near_sym`]).
@@ -651,44 +701,6 @@ where
             xsph: Vector::<D>::zeros(),
             xsph_w: 0.0,
         };
-        // One side's sums, seen from `me` with neighbour `ot` (r = r_me − r_ot, v = v_me −
-        // v_ot): the same expression serves i and j, so a pair visited once gives j exactly
-        // the bits j's own visit would (engine::PairGeometry::for_each_near_sym).
-        let add = |acc: &mut Acc<D>,
-                   me: usize,
-                   ot: usize,
-                   r: &Vector<D>,
-                   v: &Vector<D>,
-                   s: f64,
-                   t: &Side,
-                   w_ot: f64| {
-            let m_ot = mass[ot];
-            acc.dv -= r * (m_ot * s);
-            // du_i = Σ m_j (P_i/(Ω_i ρ_i²) + ½Π_i) v_ij·∇W_i (spec §3.1).
-            acc.du += m_ot * t.coef * (t.g * v.dot(r));
-            // Linearly corrected gradient pieces: A = −Σ m_j v_ij ⊗ ∇W_i,
-            // M = −Σ m_j r_ij ⊗ ∇W_i (spec §3.1, continuity).
-            let mg = m_ot * t.g;
-            acc.a -= (v * r.transpose()) * mg;
-            acc.m -= (r * r.transpose()) * mg;
-            if t.w > 0.0 {
-                acc.n_nb += 1;
-            }
-            // Ideal-h moment, f_ij = 1 within a material, volume ratio across (§5.3).
-            let fm = if mat[me] == mat[ot] {
-                1.0
-            } else {
-                m_ot * rho[me] / (mass[me] * rho[ot])
-            };
-            acc.moment += fm * t.dwdq.abs();
-            acc.max_q = acc.max_q.max(t.q);
-            acc.max_vij = acc.max_vij.max(v.norm_squared());
-            if xsph != 0.0 {
-                let w = 0.5 * (mass[me] / rho[me] * t.w + m_ot / rho[ot] * w_ot);
-                acc.xsph += v * w;
-                acc.xsph_w += w;
-            }
-        };
         let chunk = self.chunk;
         // Accumulators for one chunk at a time per rayon job (not one per particle).
         out_blocks(out, &mut grad_v, chunk)
@@ -707,9 +719,29 @@ where
                         if use_cache {
                             pairs.push(t.s);
                         }
-                        add(&mut acc[i - lo], i, j, r_ij, &t.v_ij, t.s, &t.i, t.j.w);
+                        this.side_sums(
+                            sys,
+                            &mut acc[i - lo],
+                            i,
+                            j,
+                            r_ij,
+                            &t.v_ij,
+                            t.s,
+                            &t.i,
+                            t.j.w,
+                        );
                         if both {
-                            add(&mut acc[j - lo], j, i, &-r_ij, &-t.v_ij, t.s, &t.j, t.i.w);
+                            this.side_sums(
+                                sys,
+                                &mut acc[j - lo],
+                                j,
+                                i,
+                                &-r_ij,
+                                &-t.v_ij,
+                                t.s,
+                                &t.j,
+                                t.i.w,
+                            );
                         }
                     });
                 }
