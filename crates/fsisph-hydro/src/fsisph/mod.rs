@@ -207,23 +207,11 @@ impl<const D: usize> SideSums<'_, D> {
     /// One side's sums of a pair, seen from `me` (`p` and `core` seen from `me`).
     #[inline(always)]
     fn add(&self, acc: &mut Acc<D>, me: usize, p: &Pair<D>, core: &PairCore<D>) {
-        let SideSums {
-            sys,
-            thermo,
-            mass,
-            rho,
-            h,
-            vel,
-            vl,
-            vol,
-            cd,
-            have_m,
-            strength,
-            need_gp,
-            multi,
-            smooth,
-            ..
-        } = *self;
+        let (sys, thermo, cd, have_m) = (self.sys, self.thermo, self.cd, self.have_m);
+        let (mass, rho, h, vel, vl, vol) =
+            (self.mass, self.rho, self.h, self.vel, self.vl, self.vol);
+        let (strength, need_gp, multi, smooth) =
+            (self.strength, self.need_gp, self.multi, self.smooth);
         let ot = p.j;
         let pa = &core.pa;
         acc.dv += (pa.a_i + pa.a_j) * mass[ot];
