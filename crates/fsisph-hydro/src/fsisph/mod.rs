@@ -103,6 +103,35 @@ pub const STRENGTH_CODE: bool = cfg!(feature = "strength");
 /// FSISPH's material-interface code is compiled in (cargo feature `interface`, default).
 pub const INTERFACE_CODE: bool = cfg!(feature = "interface");
 
+/// The mean van Leer limiter φ = ½(VL(x_i) + VL(x_j)) of a pair's pressure reconstruction,
+/// x_k = a_k/b with a_k = 2 d_k (the half-separation increments) and b = Δp (spec §1.5g);
+/// VL(x) = 4x/(1 + x)² (≤ 1) for x > 0, else 0. Each term is 4 a_k b/(a_k + b)² for
+/// a_k b > 0, and the mean of two is 2b (a_i S_j + a_j S_i)/(S_i S_j) with S_k = (a_k + b)²:
+/// one division instead of the three of the per-term form (division is the slowest
+/// arithmetic of this per-pair path). Seen from j, (a_i, a_j, b) becomes (−a_j, −a_i, −b), and
+/// every product and sum below then has the same bits, so φ is bitwise symmetric. For
+/// |b| ≥ TINY, |a_k + b| ≥ |b| where a_k b > 0, so S_i S_j cannot underflow; an overflowing
+/// product (pressures beyond ~1e75) takes the per-term form.
+#[inline(always)]
+fn van_leer_pair(ai: f64, aj: f64, b: f64) -> f64 {
+    let (pi, pj) = (ai * b > 0.0, aj * b > 0.0);
+    let (si, sj) = ((ai + b) * (ai + b), (aj + b) * (aj + b));
+    match (pi, pj) {
+        (false, false) => 0.0,
+        (true, false) => 2.0 * ai * b / si,
+        (false, true) => 2.0 * aj * b / sj,
+        (true, true) => {
+            let den = si * sj;
+            if den.is_finite() {
+                2.0 * b * (ai * sj + aj * si) / den
+            } else {
+                2.0 * ai * b / si + 2.0 * aj * b / sj
+            }
+        }
+    }
+    .min(1.0)
+}
+
 /// A pair's accelerations, interface velocities, diffusion and consistent work of i.
 struct PairCore<const D: usize> {
     pa: PairAccel<D>,
@@ -443,30 +472,7 @@ where
         } else {
             d0
         };
-        // van Leer of x_k = 2 d_k/d0: VL(x) = 4x/(1 + x)² (≤ 1) for x > 0, else 0. With
-        // a_k = 2 d_k and b = d0 that is 4 a_k b/(a_k + b)² for a_k b > 0, and the mean of the
-        // two terms φ = 2b (a_i S_j + a_j S_i)/(S_i S_j), S_k = (a_k + b)², takes one division
-        // instead of three (divisions dominated this path's cost). Seen from j, a_i and a_j
-        // swap and change sign with b, so every product and sum below has the same bits and φ
-        // is symmetric. |a_k + b| ≥ |b| ≥ TINY where a_k b > 0, so S_i S_j cannot underflow;
-        // an overflowing product (pressures beyond ~1e75) takes the per-term form.
-        let (ai, aj) = (2.0 * di, 2.0 * dj);
-        let (pi, pj) = (ai * b > 0.0, aj * b > 0.0);
-        let (si, sj) = ((ai + b) * (ai + b), (aj + b) * (aj + b));
-        let phi = match (pi, pj) {
-            (false, false) => 0.0,
-            (true, false) => 2.0 * ai * b / si,
-            (false, true) => 2.0 * aj * b / sj,
-            (true, true) => {
-                let den = si * sj;
-                if den.is_finite() {
-                    2.0 * b * (ai * sj + aj * si) / den
-                } else {
-                    2.0 * ai * b / si + 2.0 * aj * b / sj
-                }
-            }
-        }
-        .min(1.0);
+        let phi = van_leer_pair(2.0 * di, 2.0 * dj, b);
         (yi - phi * di, yj + phi * dj)
     }
 
@@ -802,8 +808,9 @@ where
     /// work w = v_ij^½·A_ij: share = α w + β (diffusion `d` included), from the consistent
     /// works e_i, e_j; returns [α_i, β_i, α_j, β_j]. Paper eq. 13: f_ij = w/(e_i + e_j), share
     /// e_i f_ij = (e_i/Σe) w, where Σe is not too small (else the defect split); spec §1.7:
-    /// e_i + w_i (w − Σe), w_i + w_j = 1 exactly (computed in index order). j's pair are the
-    /// bits j's own view (j, i, e_j, e_i, −d) gives; the two shares sum to w up to round-off.
+    /// e_i + w_i (w − Σe), w_i + w_j = 1 exactly (computed in index order). [α_j, β_j] are the
+    /// bits j's own view (j, i, e_j, e_i, −d) would give; the two shares sum to w up to
+    /// round-off.
     #[inline(always)]
     fn partition(&self, i: usize, j: usize, e_i: f64, e_j: f64, d: f64) -> [f64; 4] {
         let sum = e_i + e_j;
@@ -1538,6 +1545,56 @@ mod tests {
             ("fsisph-hllc", FsisphConfig::hllc()),
         ] {
             check_against_gather(name, |chunk, cache| run(&b, &config, chunk, cache));
+        }
+    }
+
+    /// The one-division limiter against the textbook per-term form ½(VL(a_i/b) + VL(a_j/b)):
+    /// equal to a few ulps (the two forms round differently; 1e-13 relative is ~500 ulps of
+    /// headroom for the at most ~10 roundings of either), bitwise symmetric under the swap
+    /// i ↔ j, and in [0, 1]; with huge increments the overflow branch stays finite.
+    mod limiter {
+        use super::super::van_leer_pair;
+        use proptest::prelude::*;
+
+        fn per_term(ai: f64, aj: f64, b: f64) -> f64 {
+            let vl = |x: f64| {
+                if x > 0.0 {
+                    (4.0 * x / ((1.0 + x) * (1.0 + x))).min(1.0)
+                } else {
+                    0.0
+                }
+            };
+            0.5 * (vl(ai / b) + vl(aj / b))
+        }
+
+        proptest! {
+            #![proptest_config(ProptestConfig::with_cases(512))]
+            #[test]
+            fn matches_the_per_term_form_and_is_symmetric(
+                ai in -1e3f64..1e3,
+                aj in -1e3f64..1e3,
+                b in prop_oneof![-1e3f64..-1e-6, 1e-6f64..1e3],
+                scale_exp in -30i32..30,
+            ) {
+                let sc = 10f64.powi(scale_exp);
+                let (ai, aj, b) = (ai * sc, aj * sc, b * sc);
+                let phi = van_leer_pair(ai, aj, b);
+                let reference = per_term(ai, aj, b);
+                prop_assert!((0.0..=1.0).contains(&phi), "phi {phi}");
+                prop_assert!((phi - reference).abs() <= 1e-13 * reference.abs().max(1e-300),
+                    "phi {phi} against {reference}");
+                prop_assert_eq!(phi.to_bits(), van_leer_pair(-aj, -ai, -b).to_bits());
+            }
+        }
+
+        #[test]
+        fn huge_increments_take_the_per_term_form() {
+            let (ai, aj, b) = (3e100, 5e100, 4e100);
+            let phi = van_leer_pair(ai, aj, b);
+            assert!(phi.is_finite());
+            assert!((phi - per_term(ai, aj, b)).abs() <= 1e-13, "{phi}");
+            assert_eq!(van_leer_pair(1.0, -2.0, 0.5), per_term(1.0, -2.0, 0.5));
+            assert_eq!(van_leer_pair(-1.0, -2.0, 0.5), 0.0);
         }
     }
 }
