@@ -268,6 +268,57 @@ fn a_failing_run_saves_the_last_good_state_and_the_diagnostic() {
     std::fs::remove_dir_all(&out).unwrap();
 }
 
+/// A step that the end-of-step check rejects (here a negative specific energy) leaves the
+/// simulation exactly at the start of that step, integrator state included (time, step count,
+/// the derivatives the next predictor uses): so the failure checkpoint is the last good state
+/// and resuming it repeats the failure bit for bit (same step, time, particle, position and
+/// value). FSISPH's own-stress interface stops on the granite against 1 Pa gas case at step 3
+/// (docs/results/extremes.md).
+fn state_check_stop_and_resume(tag: &str, sets: &[&str]) {
+    let out = out_dir(&format!("fail-check-{tag}"));
+    let src = scene("extremes/scales.toml", sets);
+    let first = run(&src, opts(&out, 1)).unwrap_err();
+    let RunError::Simulation { message, .. } = &first else {
+        panic!("{first}");
+    };
+    assert!(
+        message.contains("negative specific internal energy"),
+        "{message}"
+    );
+    let ck = out.join("checkpoint.bin");
+    // The checkpoint's time and step are those the error names (the last good state).
+    match AnyCheckpoint::read(&ck).unwrap() {
+        AnyCheckpoint::D1(c) => {
+            let named = format!("step {}, t = {}:", c.state.step, c.state.time);
+            assert!(message.contains(&named), "{named} not in {message}");
+        }
+        other => panic!("wrong dimension: {:?}", other.source().file),
+    }
+    let again = resume(
+        &ck,
+        RunOptions {
+            threads: Some(2),
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    let RunError::Simulation { message: m2, .. } = &again else {
+        panic!("{again}");
+    };
+    assert_eq!(m2, message);
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn a_run_stopped_by_the_state_check_resumes_to_the_same_failure() {
+    state_check_stop_and_resume("rk2", &[]);
+}
+
+#[test]
+fn a_leapfrog_run_stopped_by_the_state_check_resumes_to_the_same_failure() {
+    state_check_stop_and_resume("kdk", &["integrator.kind=\"leapfrog-kdk\""]);
+}
+
 #[test]
 fn sod_through_the_scene_meets_the_validation_gates() {
     // The shipped scene at full resolution (N_L = 400): gates of validation.md §1.4,

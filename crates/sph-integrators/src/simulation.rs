@@ -259,6 +259,10 @@ struct Scratch<const D: usize> {
     rho0: Vec<f64>,
     v: Vec<Vector<D>>,
     d0: Vec<f64>,
+    /// Leapfrog: the new evaluation's v and u are written here and only become the state's
+    /// once the step has passed the end-of-step check (a rejected step leaves the state's).
+    v_eval: Vec<Vector<D>>,
+    u_eval: Vec<f64>,
     /// The formulation's state at the start of the step (`Formulation::save_state_into`),
     /// what a failed step restores; reused from step to step.
     formulation_state: Vec<f64>,
@@ -598,8 +602,9 @@ where
                 + sc.dudt.capacity()
                 + sc.rho0.capacity()
                 + sc.d0.capacity()
+                + sc.u_eval.capacity()
                 + sc.formulation_state.capacity())
-            + v * (st.v_eval.capacity() + sc.v.capacity())
+            + v * (st.v_eval.capacity() + sc.v.capacity() + sc.v_eval.capacity())
             + sc.base.len() * sc.base.bytes_per_particle()
             + 5 * self.ghosts.len();
         let n = self.particles.len();
@@ -952,12 +957,13 @@ where
             IntegratorKind::Rk2 => self.step_rk2(&base, t_stop),
             IntegratorKind::LeapfrogKdk => self.step_kdk(&base, t_stop),
         };
-        // Whatever the phases did not account for is the update work.
+        // Whatever the phases did not account for is the update work. The end-of-step check
+        // of the new state runs inside each step function, before the integrator state is
+        // committed: a rejected step must leave time, step count and the derivatives the
+        // next predictor reads as they were, or its checkpoint would pair the last good
+        // particles with the rejected step's integrator state (and a resumed run would not
+        // repeat the failure).
         self.times.update += t.elapsed().as_secs_f64() - (self.times.total() - before);
-        let result = match result {
-            Ok(info) => self.check_state().map(|()| info),
-            Err(e) => Err(e),
-        };
         match result {
             Ok(info) => {
                 self.scratch.base = base;
@@ -1219,6 +1225,14 @@ where
         self.particles.truncate(n);
         self.apply(base, &rho0, dt, &mid, &mid.dvdt, &dudt, None);
         self.enforce_boundaries();
+        if let Err(e) = self.check_state() {
+            self.state.derivs = prev;
+            self.state.dudt_used = dudt_prev;
+            self.scratch.derivs = mid;
+            self.scratch.dudt = dudt;
+            self.scratch.rho0 = rho0;
+            return Err(e);
+        }
         self.state.derivs = mid;
         self.scratch.derivs = prev;
         self.state.dudt_used = dudt;
@@ -1289,20 +1303,18 @@ where
         };
         // Kick 2 on the new evaluation.
         let v_1: Vec<Vector<D>> = (0..n).map(|i| v_h[i] + next.dvdt[i] * (0.5 * dt)).collect();
-        let mut du2 = std::mem::take(&mut self.state.dudt_used);
+        let mut du2 = std::mem::take(&mut self.scratch.dudt);
         if self.config.compatible_energy {
             self.compatible(|i| (v_h[i] + v_1[i]) * 0.5, &next.dudt, &mut du2);
         } else {
             du2.clone_from(&next.dudt);
         }
-        self.state.v_eval.clear();
-        self.state
-            .v_eval
-            .extend_from_slice(&self.particles.vel()[..n]);
-        self.state.u_eval.clear();
-        self.state
-            .u_eval
-            .extend_from_slice(&self.particles.u()[..n]);
+        let mut v_eval = std::mem::take(&mut self.scratch.v_eval);
+        v_eval.clear();
+        v_eval.extend_from_slice(&self.particles.vel()[..n]);
+        let mut u_eval = std::mem::take(&mut self.scratch.u_eval);
+        u_eval.clear();
+        u_eval.extend_from_slice(&self.particles.u()[..n]);
         {
             let f = self.particles.fields_mut();
             f.vel[..n].copy_from_slice(&v_1);
@@ -1310,7 +1322,21 @@ where
                 f.u[i] = u_h[i] + du2[i] * (0.5 * dt);
             }
         }
-        self.state.dudt_used = du2;
+        if let Err(e) = self.check_state() {
+            self.scratch.dudt = du2;
+            self.scratch.v_eval = v_eval;
+            self.scratch.u_eval = u_eval;
+            self.state.derivs = d;
+            self.scratch.derivs = next;
+            return Err(e);
+        }
+        // Commit: the new buffers become the state's, the old ones the spares.
+        std::mem::swap(&mut self.state.v_eval, &mut v_eval);
+        std::mem::swap(&mut self.state.u_eval, &mut u_eval);
+        std::mem::swap(&mut self.state.dudt_used, &mut du2);
+        self.scratch.v_eval = v_eval;
+        self.scratch.u_eval = u_eval;
+        self.scratch.dudt = du2;
         self.state.derivs = next;
         self.scratch.derivs = d;
         self.state.time += dt;
