@@ -176,6 +176,9 @@ fn report(outcome: RunOutcome) {
             if !limits.is_empty() {
                 println!("  steps limited by: {}", limits.join(", "));
             }
+            if let Some(&r) = summary.extra.get("retried_steps").filter(|&&r| r > 0.0) {
+                println!("  step attempts rejected and retried with half the step: {r}");
+            }
             if !l1.is_empty() {
                 let parts: Vec<String> = l1.iter().map(|(k, v)| format!("{k} {v:.5}")).collect();
                 println!("  vs exact: {}", parts.join("  "));

@@ -378,6 +378,7 @@ pub fn integrator_config(scene: &Scene) -> IntegratorConfig {
         compatible_energy: i.compatible_energy,
         skin_fraction: i.skin_fraction,
         negative_energy_tolerance: i.negative_energy_tolerance,
+        step_retries: i.step_retries,
     }
 }
 

@@ -661,6 +661,9 @@ where
             *count as f64,
         );
     }
+    // Step attempts rejected for their state (negative u, non-finite) and retried with half
+    // the step (`integrator.step_retries`); counted like the phase times (this process only).
+    extra.insert("retried_steps".into(), s.sim.retried_steps() as f64);
     extra.insert("min_rho_over_run".into(), s.book.run_min.rho);
     extra.insert("min_u_over_run".into(), s.book.run_min.u);
     extra.insert("min_u_step".into(), s.book.run_min.u_step as f64);

@@ -311,12 +311,39 @@ fn state_check_stop_and_resume(tag: &str, sets: &[&str]) {
 
 #[test]
 fn a_run_stopped_by_the_state_check_resumes_to_the_same_failure() {
-    state_check_stop_and_resume("rk2", &[]);
+    state_check_stop_and_resume("rk2", &["integrator.step_retries=0"]);
 }
 
 #[test]
 fn a_leapfrog_run_stopped_by_the_state_check_resumes_to_the_same_failure() {
-    state_check_stop_and_resume("kdk", &["integrator.kind=\"leapfrog-kdk\""]);
+    state_check_stop_and_resume(
+        "kdk",
+        &[
+            "integrator.kind=\"leapfrog-kdk\"",
+            "integrator.step_retries=0",
+        ],
+    );
+}
+
+/// With the default retries (10, each halving Δt; spec §4.1) the same case runs to its end:
+/// the rejected attempts are counted in the summary and the run conserves energy to
+/// round-off. (Its kept states still pass the check only within the negative-energy
+/// tolerance: docs/results/extremes.md flags it `survived, u < 0`.) Retries are
+/// deterministic: runs on 1 and 2 threads give the same bytes.
+#[test]
+fn rejected_steps_are_retried_with_half_the_step() {
+    let (a, b) = (out_dir("retry-a"), out_dir("retry-b"));
+    let src = scene("extremes/scales.toml", &["output.formats=[\"csv\"]"]);
+    let ra = finished(run(&src, opts(&a, 1)));
+    let rb = finished(run(&src, opts(&b, 2)));
+    let retried = ra.summary.extra["retried_steps"];
+    assert!(retried >= 1.0, "{:?}", ra.summary.extra);
+    assert_eq!(rb.summary.extra["retried_steps"], retried);
+    assert!(ra.summary.energy_error_relative.abs() < 1e-12);
+    let fa = std::fs::read(a.join("final.csv")).unwrap();
+    let fb = std::fs::read(b.join("final.csv")).unwrap();
+    assert!(fa == fb, "final.csv differs between 1 and 2 threads");
+    let _ = (std::fs::remove_dir_all(&a), std::fs::remove_dir_all(&b));
 }
 
 #[test]

@@ -466,12 +466,16 @@ fn the_viscous_time_step_limit_is_inactive_in_every_shipped_scene() {
 
 /// A negative-energy stop names where the particle is, its density and h, beside its id and
 /// material, in the error and in `error.txt` (FSISPH's own-stress interface on the granite
-/// against 1 Pa gas case stops at step 3: docs/results/extremes.md).
+/// against 1 Pa gas case, without step retries, stops at step 3: docs/results/extremes.md).
 #[test]
 fn a_negative_energy_stop_locates_the_particle() {
     let out = std::env::temp_dir().join(format!("scenes-neg-u-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let src = SceneSource::read(scenes_dir().join("extremes/scales.toml"), vec![]).unwrap();
+    let src = SceneSource::read(
+        scenes_dir().join("extremes/scales.toml"),
+        vec!["integrator.step_retries=0".into()],
+    )
+    .unwrap();
     let e = run(
         &src,
         RunOptions {

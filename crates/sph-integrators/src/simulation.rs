@@ -51,9 +51,16 @@ pub struct IntegratorConfig {
     /// of the state (0: any u < 0 fails). Cold gas (u ≈ 0, as in Noh or Sedov's ambient)
     /// undershoots under compatible energy (measured in PSPH Noh against e_max = 0.5:
     /// −8e-9 at N = 100, −1.7e-6 at N = 400; PSPH at Mach 1000, −5e-7); 1e-3 lets those runs
-    /// finish and stops a collapse (FSISPH on `scenes/extremes/scales.toml`: −3e10 J/kg
-    /// against e_max ~1e6).
+    /// finish and stops a collapse (FSISPH on `scenes/extremes/scales.toml` without step
+    /// retries: −3e10 J/kg against e_max ~1e6).
     pub negative_energy_tolerance: f64,
+    /// How often a step rejected for its state (a negative, non-finite or non-positive
+    /// field: [`HydroError::NegativeEnergy`], [`HydroError::NonFinite`],
+    /// [`HydroError::NonPositive`]) is retried from the same start with Δt halved again
+    /// (the reference code retries failed steps up to 10 times, halving Δt each time;
+    /// spec §4.1). A run whose state never fails takes exactly the steps it took without
+    /// retries. 0 stops at the first rejected step.
+    pub step_retries: u32,
 }
 
 impl Default for IntegratorConfig {
@@ -68,6 +75,7 @@ impl Default for IntegratorConfig {
             compatible_energy: true,
             skin_fraction: 0.1,
             negative_energy_tolerance: 1e-3,
+            step_retries: 10,
         }
     }
 }
@@ -178,6 +186,23 @@ pub struct StepInfo {
     pub vote: DtVote,
     /// Whether the neighbour table was rebuilt during the step.
     pub rebuilt_neighbors: usize,
+    /// Attempts of this step rejected for their state before it succeeded (each retry
+    /// halves Δt; [`IntegratorConfig::step_retries`]).
+    pub retries: u32,
+}
+
+/// A step error that a shorter step may avoid: the new state has a negative energy, a
+/// non-finite or a non-positive field. Configuration, input and time-step errors are not.
+fn rejected_state(e: &IntegratorError) -> bool {
+    matches!(
+        e,
+        IntegratorError::Hydro {
+            source: HydroError::NegativeEnergy { .. }
+                | HydroError::NonFinite { .. }
+                | HydroError::NonPositive { .. },
+            ..
+        }
+    )
 }
 
 /// The integrator's own state, everything a bitwise restart needs besides the particles.
@@ -237,6 +262,10 @@ pub struct Simulation<const D: usize, F, S> {
     config: IntegratorConfig,
     radii: Vec<f64>,
     rebuilds: usize,
+    /// Factor on the step size while a rejected step is retried (1 otherwise; spec §4.1).
+    dt_multiplier: f64,
+    /// Step attempts rejected and retried with a smaller Δt, over the run.
+    retried_steps: u64,
     /// After a restore, the leapfrog must rebuild the derived fields of the last evaluation's
     /// state before its first kick.
     refresh_eval_state: bool,
@@ -312,6 +341,9 @@ where
                 "[0, inf)",
             );
         }
+        if config.step_retries > 50 {
+            return bad("step_retries", f64::from(config.step_retries), "[0, 50]");
+        }
         particles.validate().map_err(|e| IntegratorError::Hydro {
             step: 0,
             time: 0.0,
@@ -361,6 +393,8 @@ where
             config,
             radii: Vec::new(),
             rebuilds: 0,
+            dt_multiplier: 1.0,
+            retried_steps: 0,
             refresh_eval_state: false,
             times: PhaseTimes::default(),
             scratch: Scratch::default(),
@@ -914,10 +948,14 @@ where
             &self.state.derivs,
             self.config.cfl,
         );
-        let mut dt = vote
-            .dt
-            .min(self.config.dt_growth * self.state.dt_last)
-            .min(self.config.dt_max);
+        // A retry halves the step that the growth and dt_max limits allow, so each retry is
+        // shorter than the last. (The reference code scales the vote before the growth
+        // limit, spec §4.3, where a vote far above the growth limit would leave Δt unchanged.)
+        let mut dt = self.dt_multiplier
+            * vote
+                .dt
+                .min(self.config.dt_growth * self.state.dt_last)
+                .min(self.config.dt_max);
         let remaining = t_stop - self.state.time;
         if remaining < dt {
             dt = remaining;
@@ -940,10 +978,37 @@ where
 
     /// Advance by one step, not past `t_stop`. On error the state is left as it was at the
     /// start of the step (the last good state), so the caller can write a checkpoint.
+    ///
+    /// A step rejected for its state is retried from the same start with Δt halved, up to
+    /// [`IntegratorConfig::step_retries`] times (spec §4.1); the attempts are deterministic,
+    /// so a restarted run retries exactly as the uninterrupted one.
     pub fn step(&mut self, t_stop: f64) -> Result<StepInfo, IntegratorError> {
         if !self.state.initialized {
             self.initialize()?;
         }
+        let mut retries = 0;
+        loop {
+            self.dt_multiplier = 0.5f64.powi(retries as i32);
+            let r = self.attempt_step(t_stop);
+            self.dt_multiplier = 1.0;
+            match r {
+                Err(e) if retries < self.config.step_retries && rejected_state(&e) => {
+                    retries += 1;
+                    self.retried_steps += 1;
+                }
+                r => return r.map(|info| StepInfo { retries, ..info }),
+            }
+        }
+    }
+
+    /// Step attempts rejected for their state and retried with a shorter step, so far.
+    pub fn retried_steps(&self) -> u64 {
+        self.retried_steps
+    }
+
+    /// One attempt at a step with the current Δt multiplier; on error the state is rolled
+    /// back to the start of the step.
+    fn attempt_step(&mut self, t_stop: f64) -> Result<StepInfo, IntegratorError> {
         let t = Instant::now();
         let before = self.times.total();
         // What a failed step must undo: the particles (copied into the reusable base buffer,
@@ -1245,6 +1310,7 @@ where
             dt,
             vote,
             rebuilt_neighbors: rebuilt,
+            retries: 0,
         })
     }
 
@@ -1346,6 +1412,7 @@ where
             dt,
             vote,
             rebuilt_neighbors: rebuilt,
+            retries: 0,
         })
     }
 

@@ -629,6 +629,14 @@ pub struct IntegratorSpec {
     /// Stop when a particle's u < −this × the largest specific energy, ≥ 0 (default 1e-3).
     #[serde(default = "d_neg_u")]
     pub negative_energy_tolerance: f64,
+    /// How often a rejected step (negative u, non-finite or non-positive state) is retried
+    /// with Δt halved before the run stops, in [0, 50] (default 10, the reference code's).
+    #[serde(default = "d_retries")]
+    pub step_retries: u32,
+}
+
+fn d_retries() -> u32 {
+    10
 }
 
 fn d_neg_u() -> f64 {
@@ -654,6 +662,7 @@ impl Default for IntegratorSpec {
             compatible_energy: true,
             skin_fraction: d_skin(),
             negative_energy_tolerance: d_neg_u(),
+            step_retries: d_retries(),
         }
     }
 }

@@ -85,9 +85,14 @@ fn validation_reports_every_problem() {
             "regions.0.rho=-1",
             "integrator.cfl=1.5",
             "regions.1.material=\"air\"",
+            "integrator.step_retries=51",
         ],
     );
-    assert!(m.contains("3 invalid values"), "{m}");
+    assert!(m.contains("4 invalid values"), "{m}");
+    assert!(
+        m.contains("`integrator.step_retries` = 51 is outside the allowed range [0, 50]"),
+        "{m}"
+    );
     assert!(
         m.contains("`regions.0.rho` = -1 is outside the allowed range (0, inf)"),
         "{m}"

@@ -145,6 +145,12 @@ pub(super) fn validate(s: &Scene) -> Vec<Issue> {
         "integrator.negative_energy_tolerance",
         i.negative_energy_tolerance,
     );
+    c.range(
+        "integrator.step_retries",
+        f64::from(i.step_retries),
+        "[0, 50]",
+        |v| v <= 50.0,
+    );
 
     // Materials.
     if s.materials.is_empty() {
