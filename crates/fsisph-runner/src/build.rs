@@ -379,6 +379,7 @@ pub fn integrator_config(scene: &Scene) -> IntegratorConfig {
         skin_fraction: i.skin_fraction,
         negative_energy_tolerance: i.negative_energy_tolerance,
         step_retries: i.step_retries,
+        dt_check_fraction: i.dt_check_fraction,
     }
 }
 

@@ -382,3 +382,31 @@ fn noh_through_the_scene_meets_the_validation_gates() {
     assert!(rep.summary.energy_error_relative.abs() < 1e-12);
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+/// The mid-step time-step check (`integrator.dt_check_fraction`, the reference's
+/// `allowDtCheck`): with the strictest fraction, 1, every step whose own evaluation votes
+/// less than the step taken is retried at half the step, so a Sod run retries some steps and
+/// still finishes conserving energy; without retries the first such step stops the run with
+/// a diagnostic that names the check; with the check off (the default) nothing is retried.
+#[test]
+fn the_mid_step_time_step_check_retries_steps_whose_vote_falls() {
+    let out = out_dir("dtcheck");
+    let mut sets = SMALL_SOD.to_vec();
+    sets.push("integrator.dt_check_fraction=1.0");
+    let strict = finished(run(&scene("sod.toml", &sets), opts(&out, 1)));
+    let retried = strict.summary.extra["retried_steps"];
+    assert!(retried >= 1.0, "{:?}", strict.summary.extra);
+    assert!(strict.summary.energy_error_relative.abs() < 1e-12);
+    let plain = finished(run(&scene("sod.toml", &SMALL_SOD), opts(&out, 1)));
+    assert_eq!(plain.summary.extra["retried_steps"], 0.0);
+    assert!(strict.summary.steps > plain.summary.steps);
+    sets.push("integrator.step_retries=0");
+    let e = run(&scene("sod.toml", &sets), opts(&out, 1)).unwrap_err();
+    let m = e.to_string();
+    assert!(
+        m.contains("the step's own evaluation votes") && m.contains("below 1 × the step"),
+        "{m}"
+    );
+    assert!(out.join("checkpoint.bin").is_file());
+    std::fs::remove_dir_all(&out).unwrap();
+}

@@ -61,6 +61,12 @@ pub struct IntegratorConfig {
     /// spec §4.1). A run whose state never fails takes exactly the steps it took without
     /// retries. 0 stops at the first rejected step.
     pub step_retries: u32,
+    /// Mid-step time-step check (the reference code's `allowDtCheck` with `dtCheckFrac`,
+    /// spec §4.1 step 5): when the time-step vote of the step's own evaluation (RK2's
+    /// mid-point, leapfrog's end point) is below this fraction of the Δt taken, the step is
+    /// rejected and retried with Δt halved (within `step_retries`). 0 (the default) turns the
+    /// check off; the reference scripts that enable it use 0.5.
+    pub dt_check_fraction: f64,
 }
 
 impl Default for IntegratorConfig {
@@ -76,6 +82,7 @@ impl Default for IntegratorConfig {
             skin_fraction: 0.1,
             negative_energy_tolerance: 1e-3,
             step_retries: 10,
+            dt_check_fraction: 0.0,
         }
     }
 }
@@ -126,6 +133,27 @@ pub enum IntegratorError {
         /// Criterion.
         reason: &'static str,
         /// Particle.
+        particle: usize,
+    },
+    /// The step's own evaluation asks for a much shorter step than the one being taken
+    /// ([`IntegratorConfig::dt_check_fraction`]); the step is retried with Δt halved.
+    #[error(
+        "step {step}, t = {time}: the step's own evaluation votes Δt = {vote} ({reason} at particle {particle}), below {fraction} × the step {dt} being taken"
+    )]
+    DtCheck {
+        /// Step number (the last good state).
+        step: u64,
+        /// Simulation time (the last good state).
+        time: f64,
+        /// The step being taken.
+        dt: f64,
+        /// The vote of its evaluation.
+        vote: f64,
+        /// `dt_check_fraction`.
+        fraction: f64,
+        /// Criterion of the vote.
+        reason: &'static str,
+        /// Particle of the vote.
         particle: usize,
     },
     /// The scene asks for physics this build was compiled without.
@@ -201,7 +229,7 @@ fn rejected_state(e: &IntegratorError) -> bool {
                 | HydroError::NonFinite { .. }
                 | HydroError::NonPositive { .. },
             ..
-        }
+        } | IntegratorError::DtCheck { .. }
     )
 }
 
@@ -343,6 +371,9 @@ where
         }
         if config.step_retries > 50 {
             return bad("step_retries", f64::from(config.step_retries), "[0, 50]");
+        }
+        if !(0.0..=1.0).contains(&config.dt_check_fraction) {
+            return bad("dt_check_fraction", config.dt_check_fraction, "[0, 1]");
         }
         particles.validate().map_err(|e| IntegratorError::Hydro {
             step: 0,
@@ -976,6 +1007,30 @@ where
         Ok((dt, vote))
     }
 
+    /// The mid-step time-step check ([`IntegratorConfig::dt_check_fraction`]) of a step of
+    /// size `dt` whose evaluation gave `derivs` (with the current thermo).
+    fn dt_check(&self, dt: f64, derivs: &Derivatives<D>) -> Result<(), IntegratorError> {
+        let fraction = self.config.dt_check_fraction;
+        if fraction == 0.0 {
+            return Ok(());
+        }
+        let vote = self
+            .formulation
+            .dt_vote(&self.system(), &self.thermo, derivs, self.config.cfl);
+        if vote.dt < fraction * dt {
+            return Err(IntegratorError::DtCheck {
+                step: self.state.step,
+                time: self.state.time,
+                dt,
+                vote: vote.dt,
+                fraction,
+                reason: vote.reason,
+                particle: vote.particle,
+            });
+        }
+        Ok(())
+    }
+
     /// Advance by one step, not past `t_stop`. On error the state is left as it was at the
     /// start of the step (the last good state), so the caller can write a checkpoint.
     ///
@@ -1268,7 +1323,8 @@ where
         let r = self.prepare(false).and_then(|rb| {
             rebuilt += rb;
             // Mid-point evaluation, into the spare buffer.
-            self.evaluate(&mut mid)
+            self.evaluate(&mut mid)?;
+            self.dt_check(dt, &mid)
         });
         if let Err(e) = r {
             self.state.derivs = prev;
@@ -1357,6 +1413,7 @@ where
         let mut next = std::mem::take(&mut self.scratch.derivs);
         let r = self.prepare(true).and_then(|rb| {
             self.evaluate(&mut next)?;
+            self.dt_check(dt, &next)?;
             Ok(rb)
         });
         let rebuilt = match r {

@@ -633,6 +633,11 @@ pub struct IntegratorSpec {
     /// with Δt halved before the run stops, in [0, 50] (default 10, the reference code's).
     #[serde(default = "d_retries")]
     pub step_retries: u32,
+    /// Mid-step time-step check: reject and retry a step whose own evaluation votes less
+    /// than this fraction of its Δt, in [0, 1] (default 0: off; the reference's
+    /// `allowDtCheck` uses 0.5).
+    #[serde(default)]
+    pub dt_check_fraction: f64,
 }
 
 fn d_retries() -> u32 {
@@ -663,6 +668,7 @@ impl Default for IntegratorSpec {
             skin_fraction: d_skin(),
             negative_energy_tolerance: d_neg_u(),
             step_retries: d_retries(),
+            dt_check_fraction: 0.0,
         }
     }
 }

@@ -86,9 +86,14 @@ fn validation_reports_every_problem() {
             "integrator.cfl=1.5",
             "regions.1.material=\"air\"",
             "integrator.step_retries=51",
+            "integrator.dt_check_fraction=1.5",
         ],
     );
-    assert!(m.contains("4 invalid values"), "{m}");
+    assert!(m.contains("5 invalid values"), "{m}");
+    assert!(
+        m.contains("`integrator.dt_check_fraction` = 1.5 is outside the allowed range [0, 1]"),
+        "{m}"
+    );
     assert!(
         m.contains("`integrator.step_retries` = 51 is outside the allowed range [0, 50]"),
         "{m}"

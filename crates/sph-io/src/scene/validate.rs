@@ -151,6 +151,12 @@ pub(super) fn validate(s: &Scene) -> Vec<Issue> {
         "[0, 50]",
         |v| v <= 50.0,
     );
+    c.range(
+        "integrator.dt_check_fraction",
+        i.dt_check_fraction,
+        "[0, 1]",
+        |v| (0.0..=1.0).contains(&v),
+    );
 
     // Materials.
     if s.materials.is_empty() {
