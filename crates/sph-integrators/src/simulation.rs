@@ -1238,13 +1238,16 @@ where
         d: &Derivatives<D>,
         dvdt: &[Vector<D>],
         dudt: &[f64],
-        v_drift: Option<&[Vector<D>]>,
+        v_drift: Option<(&[Vector<D>], &[Vector<D>])>,
     ) {
         let n = self.n_real;
         let f = self.particles.fields_mut();
         f.pos[..n].par_iter_mut().enumerate().for_each(|(i, x)| {
+            // Leapfrog: the drift velocity plus the evaluation's offset dx/dt − v (XSPH's
+            // correction; exactly 0 without XSPH), taken against the velocity of the
+            // evaluation that produced dx/dt, not the current one.
             let v = match v_drift {
-                Some(v) => v[i] + (d.dxdt[i] - base.vel()[i]),
+                Some((v, v_at_eval)) => v[i] + (d.dxdt[i] - v_at_eval[i]),
                 None => d.dxdt[i],
             };
             *x = base.pos()[i] + v * dt;
@@ -1400,7 +1403,23 @@ where
         // Drift with the half-step velocity; predicted v, u for the evaluation.
         let v_pred: Vec<Vector<D>> = (0..n).map(|i| v_h[i] + d.dvdt[i] * (0.5 * dt)).collect();
         let du_half: Vec<f64> = du1.iter().map(|x| x * 0.5).collect();
-        self.apply(base, base.rho(), dt, &d, &d.dvdt, &du1, Some(&v_h));
+        // The velocities of the evaluation that gave `d` (the state keeps them for leapfrog;
+        // the initial evaluation's are the start velocities).
+        let v_at_eval = if self.state.v_eval.len() == n {
+            std::mem::take(&mut self.state.v_eval)
+        } else {
+            base.vel().to_vec()
+        };
+        self.apply(
+            base,
+            base.rho(),
+            dt,
+            &d,
+            &d.dvdt,
+            &du1,
+            Some((&v_h, &v_at_eval)),
+        );
+        self.state.v_eval = v_at_eval;
         {
             let f = self.particles.fields_mut();
             f.vel[..n].copy_from_slice(&v_pred);

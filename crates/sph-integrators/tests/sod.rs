@@ -19,7 +19,9 @@ struct SodResult {
     energy_drift: f64,
 }
 
-fn run_sod(n_left: usize, kind: IntegratorKind) -> SodResult {
+type SodSim = Simulation<1, ClassicSph<1, WendlandC4, LimitedMonaghanGingold>, CellList>;
+
+fn sod_sim(n_left: usize, kind: IntegratorKind) -> SodSim {
     let gamma = 1.4;
     let mut materials = Materials::new();
     materials
@@ -85,6 +87,12 @@ fn run_sod(n_left: usize, kind: IntegratorKind) -> SodResult {
         side: WallSide::Upper,
     });
     sim.initialize().unwrap();
+    sim
+}
+
+fn run_sod(n_left: usize, kind: IntegratorKind) -> SodResult {
+    let gamma = 1.4;
+    let mut sim = sod_sim(n_left, kind);
     let e0 = sim.total_energy();
     let t_end = 0.2;
     while sim.time() < t_end {
@@ -136,4 +144,36 @@ fn sod_leapfrog() {
         r.l1_rho, r.l1_p, r.l1_v, r.energy_drift
     );
     assert!(r.l1_rho < 0.0075, "L1(rho) = {}", r.l1_rho);
+}
+
+/// Leapfrog KDK drifts with the half-step velocity: without XSPH, x_{n+1} = x_n + Δt v_{n+½}
+/// with v_{n+½} = v_n + a_n Δt/2, bit for bit (away from the walls). The drift adds the XSPH
+/// offset dx/dt − v relative to the velocity of the evaluation that produced dx/dt; until
+/// 2026-12-20 it subtracted v_n instead, which added (a_{n−1} − a_n) Δt/2 to every drift.
+#[test]
+fn leapfrog_drifts_with_the_half_step_velocity() {
+    let mut sim = sod_sim(200, IntegratorKind::LeapfrogKdk);
+    for _ in 0..20 {
+        sim.step(0.2).unwrap();
+    }
+    let n = sim.n_real();
+    let x0: Vec<Vector<1>> = sim.particles().pos()[..n].to_vec();
+    let v0: Vec<Vector<1>> = sim.particles().vel()[..n].to_vec();
+    let a0: Vec<Vector<1>> = sim.derivatives().dvdt.clone();
+    let dt = sim.step(0.2).unwrap().dt;
+    let mut moved = 0;
+    for i in 0..n {
+        // Far from both walls (the mirror ghosts do not touch the drift, but stay clear).
+        if !(0.1..0.9).contains(&x0[i].x) {
+            continue;
+        }
+        let v_half = v0[i] + a0[i] * (0.5 * dt);
+        assert_eq!(
+            sim.particles().pos()[i],
+            x0[i] + v_half * dt,
+            "particle {i}"
+        );
+        moved += usize::from(a0[i].x != 0.0);
+    }
+    assert!(moved > 10, "only {moved} accelerated particles checked");
 }
