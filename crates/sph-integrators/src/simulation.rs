@@ -1327,29 +1327,23 @@ where
             rebuilt += rb;
             // Mid-point evaluation, into the spare buffer.
             self.evaluate(&mut mid)?;
-            self.dt_check(dt, &mid)
+            self.dt_check(dt, &mid)?;
+            // Compatible energy with the time-centred velocity v0 + a Δt/2 (= ½(v0 + v1)).
+            if self.config.compatible_energy {
+                let v0 = base.vel();
+                let a = &mid.dvdt;
+                self.compatible(|i| v0[i] + a[i] * (0.5 * dt), &mid.dudt, &mut dudt);
+            } else {
+                dudt.clone_from(&mid.dudt);
+            }
+            // Corrector: full step from the start state with the mid-point derivatives.
+            self.particles.truncate(n);
+            self.apply(base, &rho0, dt, &mid, &mid.dvdt, &dudt, None);
+            self.enforce_boundaries();
+            self.check_state()
         });
         if let Err(e) = r {
-            self.state.derivs = prev;
-            self.state.dudt_used = dudt_prev;
-            self.scratch.derivs = mid;
-            self.scratch.dudt = dudt;
-            self.scratch.rho0 = rho0;
-            return Err(e);
-        }
-        // Compatible energy with the time-centred velocity v0 + a Δt/2 (= ½(v0 + v1)).
-        if self.config.compatible_energy {
-            let v0 = base.vel();
-            let a = &mid.dvdt;
-            self.compatible(|i| v0[i] + a[i] * (0.5 * dt), &mid.dudt, &mut dudt);
-        } else {
-            dudt.clone_from(&mid.dudt);
-        }
-        // Corrector: full step from the start state with the mid-point derivatives.
-        self.particles.truncate(n);
-        self.apply(base, &rho0, dt, &mid, &mid.dvdt, &dudt, None);
-        self.enforce_boundaries();
-        if let Err(e) = self.check_state() {
+            // Nothing of the integrator state was replaced yet: put the buffers back.
             self.state.derivs = prev;
             self.state.dudt_used = dudt_prev;
             self.scratch.derivs = mid;
