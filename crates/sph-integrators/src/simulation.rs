@@ -56,10 +56,11 @@ pub struct IntegratorConfig {
     pub negative_energy_tolerance: f64,
     /// How often a step rejected for its state (a negative, non-finite or non-positive
     /// field: [`HydroError::NegativeEnergy`], [`HydroError::NonFinite`],
-    /// [`HydroError::NonPositive`]) is retried from the same start with Δt halved again
-    /// (the reference code retries failed steps up to 10 times, halving Δt each time;
-    /// spec §4.1). A run whose state never fails takes exactly the steps it took without
-    /// retries. 0 stops at the first rejected step.
+    /// [`HydroError::NonPositive`]), or by the mid-step Δt check ([`Self::dt_check_fraction`]),
+    /// is retried from the same start with Δt halved again (the reference code retries
+    /// failed steps up to 10 times, halving Δt each time; spec §4.1). A run whose steps are
+    /// never rejected takes exactly the steps it took without retries. 0 stops at the first
+    /// rejected step.
     pub step_retries: u32,
     /// Mid-step time-step check (the reference code's `allowDtCheck` with `dtCheckFrac`,
     /// spec §4.1 step 5): when the time-step vote of the step's own evaluation (RK2's
