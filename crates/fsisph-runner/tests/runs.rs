@@ -325,7 +325,8 @@ fn a_leapfrog_run_stopped_by_the_state_check_resumes_to_the_same_failure() {
     );
 }
 
-/// With the default retries (10, each halving Δt; spec §4.1) the same case runs to its end:
+/// With 10 retries (the reference code's count, each halving Δt; spec §4.1) the same case
+/// runs to its end:
 /// the rejected attempts are counted in the summary and the run conserves energy to
 /// round-off. (Its kept states still pass the check only within the negative-energy
 /// tolerance: docs/results/extremes.md flags it `survived, u < 0`.) Retries are
@@ -333,7 +334,10 @@ fn a_leapfrog_run_stopped_by_the_state_check_resumes_to_the_same_failure() {
 #[test]
 fn rejected_steps_are_retried_with_half_the_step() {
     let (a, b) = (out_dir("retry-a"), out_dir("retry-b"));
-    let src = scene("extremes/scales.toml", &["output.formats=[\"csv\"]"]);
+    let src = scene(
+        "extremes/scales.toml",
+        &["output.formats=[\"csv\"]", "integrator.step_retries=10"],
+    );
     let ra = finished(run(&src, opts(&a, 1)));
     let rb = finished(run(&src, opts(&b, 2)));
     let retried = ra.summary.extra["retried_steps"];
@@ -393,6 +397,7 @@ fn the_mid_step_time_step_check_retries_steps_whose_vote_falls() {
     let out = out_dir("dtcheck");
     let mut sets = SMALL_SOD.to_vec();
     sets.push("integrator.dt_check_fraction=1.0");
+    sets.push("integrator.step_retries=10");
     let strict = finished(run(&scene("sod.toml", &sets), opts(&out, 1)));
     let retried = strict.summary.extra["retried_steps"];
     assert!(retried >= 1.0, "{:?}", strict.summary.extra);

@@ -59,8 +59,10 @@ pub struct IntegratorConfig {
     /// [`HydroError::NonPositive`]), or by the mid-step Δt check ([`Self::dt_check_fraction`]),
     /// is retried from the same start with Δt halved again (the reference code retries
     /// failed steps up to 10 times, halving Δt each time; spec §4.1). A run whose steps are
-    /// never rejected takes exactly the steps it took without retries. 0 stops at the first
-    /// rejected step.
+    /// never rejected takes exactly the steps it took without retries. 0 (the default) stops
+    /// at the first rejected step: on the paper-resolution SPH blob, 10 retries did not get
+    /// past the stop but shrank Δt from 4.2e-3 to 1.9e-18 within 90 steps, a stall instead
+    /// of a diagnostic (docs/hydro.md), so retries are opt-in.
     pub step_retries: u32,
     /// Mid-step time-step check (the reference code's `allowDtCheck` with `dtCheckFrac`,
     /// spec §4.1 step 5): when the time-step vote of the step's own evaluation (RK2's
@@ -82,7 +84,7 @@ impl Default for IntegratorConfig {
             compatible_energy: true,
             skin_fraction: 0.1,
             negative_energy_tolerance: 1e-3,
-            step_retries: 10,
+            step_retries: 0,
             dt_check_fraction: 0.0,
         }
     }

@@ -630,18 +630,15 @@ pub struct IntegratorSpec {
     #[serde(default = "d_neg_u")]
     pub negative_energy_tolerance: f64,
     /// How often a rejected step (negative u, non-finite or non-positive state) is retried
-    /// with Δt halved before the run stops, in [0, 50] (default 10, the reference code's).
-    #[serde(default = "d_retries")]
+    /// with Δt halved before the run stops, in [0, 50] (default 0; the reference code's
+    /// controller uses 10).
+    #[serde(default)]
     pub step_retries: u32,
     /// Mid-step time-step check: reject and retry a step whose own evaluation votes less
     /// than this fraction of its Δt, in [0, 1] (default 0: off; the reference's
     /// `allowDtCheck` uses 0.5).
     #[serde(default)]
     pub dt_check_fraction: f64,
-}
-
-fn d_retries() -> u32 {
-    10
 }
 
 fn d_neg_u() -> f64 {
@@ -667,7 +664,7 @@ impl Default for IntegratorSpec {
             compatible_energy: true,
             skin_fraction: d_skin(),
             negative_energy_tolerance: d_neg_u(),
-            step_retries: d_retries(),
+            step_retries: 0,
             dt_check_fraction: 0.0,
         }
     }
