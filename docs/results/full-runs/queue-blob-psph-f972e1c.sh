@@ -7,6 +7,7 @@
 # 24b58c1c from both), so this run repeats it up to there and shows what the retries do. One thread, lowest priority,
 # checkpoints every 10 min. Rerun this script in a later session on the same out/ to continue:
 #   setsid nohup docs/results/full-runs/queue-blob-psph-f972e1c.sh > /dev/null 2>&1 &
+# The binary of f972e1c retries rejected steps 10 times by default (opt-in since cd579ac).
 cd /work/main
 CB=out/full/bin/compare-f972e1c
 OUT=out/full/blob-1024-psph-f972e1c

@@ -7,6 +7,8 @@
 # sessions); this run shows what the retries do at the failure. One thread, lowest priority,
 # checkpoints every 10 min (THREADS=2 for two threads: the results do not depend on it). Rerun this script in a later session on the same out/ to continue:
 #   setsid nohup docs/results/full-runs/queue-blob-sph-f972e1c.sh > /dev/null 2>&1 &
+# 2026-12-20 07:10 UTC: this run stalled at t = 17.765 (dt 1.9e-18 after repeated retries) and
+# was stopped by hand at step 4399 (docs/results/README.md); resuming it repeats the stall.
 cd /work/main
 CB=out/full/bin/compare-f972e1c
 OUT=out/full/blob-1024-sph-f972e1c
