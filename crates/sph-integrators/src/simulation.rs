@@ -67,7 +67,8 @@ pub struct IntegratorConfig {
     /// Mid-step time-step check (the reference code's `allowDtCheck` with `dtCheckFrac`,
     /// spec §4.1 step 5): when the time-step vote of the step's own evaluation (RK2's
     /// mid-point, leapfrog's end point) is below this fraction of the Δt taken, the step is
-    /// rejected and retried with Δt halved (within `step_retries`). 0 (the default) turns the
+    /// rejected and retried with Δt halved (within `step_retries`; with no retries the run
+    /// stops there with its diagnostic). 0 (the default) turns the
     /// check off; the reference scripts that enable it use 0.5.
     pub dt_check_fraction: f64,
 }
