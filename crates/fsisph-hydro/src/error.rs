@@ -73,6 +73,13 @@ pub enum HydroError {
         /// Allowed range.
         allowed: &'static str,
     },
+    /// A failed step could not be undone (e.g. a formulation that undoes one evaluation per
+    /// step saw two).
+    #[error("cannot undo the failed step: {reason}")]
+    Undo {
+        /// Why.
+        reason: &'static str,
+    },
     /// An error from the core data structures.
     #[error(transparent)]
     Core(#[from] sph_core::CoreError),

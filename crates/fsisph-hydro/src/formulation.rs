@@ -276,6 +276,21 @@ pub trait Formulation<const D: usize>: Send + Sync {
     /// a fresh formulation).
     fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError>;
 
+    /// A step that may fail starts: make it undoable by [`Formulation::undo_step`]. The
+    /// default saves the whole private state into `saved` (its storage reused from step to
+    /// step). A formulation that can undo one evaluation's changes without a copy (classic
+    /// SPH keeps the buffers its evaluation retires) overrides both methods and may leave
+    /// `saved` empty. The integrators evaluate once per step.
+    fn begin_step(&mut self, saved: &mut Vec<f64>) {
+        self.save_state_into(saved);
+    }
+
+    /// Undo everything since the last [`Formulation::begin_step`] (`saved` is what it was
+    /// given): afterwards the formulation behaves exactly as at that call.
+    fn undo_step(&mut self, saved: &[f64]) -> Result<(), HydroError> {
+        self.restore_state(saved)
+    }
+
     /// Particles were removed (`keep[i] == false` for the old real particle i) and `added`
     /// new ones appended after the survivors (open boundaries). Per-particle private state
     /// must follow. The default resets the private state (as a fresh formulation), which is
@@ -370,6 +385,12 @@ impl<const D: usize> Formulation<D> for Box<dyn Formulation<D>> {
     }
     fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError> {
         (**self).restore_state(data)
+    }
+    fn begin_step(&mut self, saved: &mut Vec<f64>) {
+        (**self).begin_step(saved)
+    }
+    fn undo_step(&mut self, saved: &[f64]) -> Result<(), HydroError> {
+        (**self).undo_step(saved)
     }
     fn particles_changed(&mut self, keep: &[bool], added: usize) {
         (**self).particles_changed(keep, added)

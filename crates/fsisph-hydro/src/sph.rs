@@ -43,9 +43,12 @@ pub struct SphConfig {
     /// Keep each pair's scalar s_ij (Δ_ij = s_ij r_ij) from the evaluation for the
     /// compatible-energy pass instead of recomputing the kernel and viscosity there: the same
     /// bits either way, about a quarter less time per RK2 step (2-D 256², 1 thread, 2026-12-19:
-    /// 3.36 → 2.56 CPU-µs per particle-step), but 8 bytes per computed pair (a pair inside a
-    /// chunk once: 256 bytes per particle at ~50 neighbours), which takes a 2-D run to
-    /// 1 076 bytes per particle in arrays, past the 1 KB target. Off by default.
+    /// 3.36 → 2.56 CPU-µs per particle-step), for 8 bytes per computed pair (a pair inside a
+    /// chunk once: ~226 bytes per particle at ~50 neighbours). On by default since
+    /// 2026-12-20, when the integrator's and this formulation's per-step copies were cut
+    /// enough for a 2-D run with the cache to stay within 1 KiB per particle (arrays 996 B at
+    /// 256², 980 B and 1 011 B peak resident at 10⁶; docs/performance.md). `false` gives the
+    /// memory back (770 B at 256²).
     #[serde(default)]
     pub pair_cache: bool,
     /// Count neighbours of another material in the density sum with i's own mass (the
@@ -63,7 +66,7 @@ impl Default for SphConfig {
             xsph: 0.0,
             density_sum: DensitySum::Scatter,
             smoothing: SmoothingConfig::default(),
-            pair_cache: false,
+            pair_cache: true,
             own_mass_across_materials: false,
         }
     }
@@ -92,6 +95,16 @@ pub struct ClassicSph<const D: usize, K, Q> {
     grad_v_next: Vec<Tensor<D>>,
     /// Balsara factors from `grad_v_lag`.
     balsara: Vec<f64>,
+    /// The buffers the first evaluation of a step retires (the older lagged gradient and its
+    /// Balsara factors), kept until the next step begins so that a failed step is undone by
+    /// swapping them back instead of by a copy of the whole state per step ([`Undo`]).
+    grad_v_spare: Vec<Tensor<D>>,
+    balsara_spare: Vec<f64>,
+    /// What [`Formulation::undo_step`] has to do.
+    undo: Undo,
+    /// A copy of the state for the rare step whose evaluation cannot rotate the buffers
+    /// (the first after a restore or a particle change); empty otherwise.
+    undo_copy: Vec<f64>,
     /// Per-particle factors of the current pass (real and ghost): 1/h and P/(Ω ρ²).
     scratch: Fields,
     /// True while `scratch` holds the factors of the last evaluation (cleared by every state
@@ -103,6 +116,23 @@ pub struct ClassicSph<const D: usize, K, Q> {
     /// Real particles per chunk of the symmetric force and compatible passes
     /// ([`crate::engine::SYM_CHUNK`]; smaller in tests, to put many pairs across chunks).
     chunk: usize,
+}
+
+/// The undo record of the step in progress (see [`Formulation::begin_step`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+enum Undo {
+    /// No step in progress: `undo_step` restores the integrator's copy.
+    #[default]
+    Off,
+    /// A step began and nothing has been evaluated yet.
+    Armed,
+    /// The step's evaluation rotated (lag, next, spare) → (next, spare, lag) and swapped the
+    /// Balsara buffers; `n_next` is the length the promoted copy had.
+    Rotated { n_next: usize },
+    /// The step's evaluation could not rotate and saved a copy in `undo_copy` instead.
+    Copied,
+    /// A second evaluation in the same step overwrote what the first one kept.
+    Lost,
 }
 
 /// Per-particle factors the pair loops read, computed once per pass instead of once per pair:
@@ -276,6 +306,10 @@ where
             grad_v_lag: Vec::new(),
             grad_v_next: Vec::new(),
             balsara: Vec::new(),
+            grad_v_spare: Vec::new(),
+            balsara_spare: Vec::new(),
+            undo: Undo::Off,
+            undo_copy: Vec::new(),
             scratch: Fields::default(),
             scratch_is_eval: false,
             cache: PairCache::default(),
@@ -300,9 +334,13 @@ where
         let t = std::mem::size_of::<Tensor<D>>();
         8 * (self.omega.capacity()
             + self.balsara.capacity()
+            + self.balsara_spare.capacity()
+            + self.undo_copy.capacity()
             + self.scratch.inv_h.capacity()
             + self.scratch.p_coef.capacity())
-            + t * (self.grad_v_lag.capacity() + self.grad_v_next.capacity())
+            + t * (self.grad_v_lag.capacity()
+                + self.grad_v_next.capacity()
+                + self.grad_v_spare.capacity())
             + self.cache.bytes()
     }
 
@@ -403,7 +441,28 @@ where
     /// integrator refreshes the derived fields in between.
     fn promote_velocity_gradient(&mut self, sys: &HydroSystem<'_, D>, thermo: &Thermo) {
         let n = sys.particles.len();
-        if self.grad_v_next.len() == sys.n_real {
+        let promote = self.grad_v_next.len() == sys.n_real;
+        let mut rotated = false;
+        match self.undo {
+            Undo::Armed if promote => {
+                // (lag, next, spare) → (next, spare, lag): the retired lag and Balsara
+                // factors stay in the spares, where `undo_step` finds them.
+                std::mem::swap(&mut self.grad_v_spare, &mut self.grad_v_lag);
+                std::mem::swap(&mut self.grad_v_lag, &mut self.grad_v_next);
+                std::mem::swap(&mut self.balsara_spare, &mut self.balsara);
+                self.undo = Undo::Rotated { n_next: sys.n_real };
+                rotated = true;
+            }
+            Undo::Armed => {
+                let mut copy = std::mem::take(&mut self.undo_copy);
+                self.save_state_into(&mut copy);
+                self.undo_copy = copy;
+                self.undo = Undo::Copied;
+            }
+            Undo::Rotated { .. } | Undo::Copied => self.undo = Undo::Lost,
+            Undo::Off | Undo::Lost => {}
+        }
+        if promote && !rotated {
             std::mem::swap(&mut self.grad_v_lag, &mut self.grad_v_next);
         }
         self.grad_v_lag.resize(n, Tensor::<D>::zeros());
@@ -873,6 +932,8 @@ where
     fn particles_changed(&mut self, keep: &[bool], added: usize) {
         self.cache.clear();
         self.scratch_is_eval = false;
+        // Between steps: nothing to undo, and the spares no longer match the particles.
+        self.undo = Undo::Off;
         // The last evaluation's gradient (per real particle) becomes the viscosity's copy at
         // the next evaluation: keep the survivors' entries, zero for new particles.
         if self.grad_v_next.len() == keep.len() {
@@ -924,6 +985,7 @@ where
     fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError> {
         self.cache.clear();
         self.scratch_is_eval = false;
+        self.undo = Undo::Off;
         self.grad_v_lag.clear();
         self.grad_v_next.clear();
         self.balsara.clear();
@@ -949,6 +1011,53 @@ where
         self.grad_v_next.extend(chunks);
         self.balsara.extend_from_slice(bal);
         Ok(())
+    }
+
+    /// Arms the undo record instead of copying the state: the step's evaluation keeps what
+    /// it retires ([`Undo`]), so `saved` stays empty (72 B per particle less in 2-D than the
+    /// integrator's copy, 40 B of spares more here).
+    fn begin_step(&mut self, saved: &mut Vec<f64>) {
+        saved.clear();
+        if self.undo_copy.capacity() > 0 {
+            // A copy from an earlier step is not needed any more; give its memory back.
+            self.undo_copy = Vec::new();
+        }
+        self.undo = Undo::Armed;
+    }
+
+    fn undo_step(&mut self, saved: &[f64]) -> Result<(), HydroError> {
+        match std::mem::replace(&mut self.undo, Undo::Off) {
+            // `begin_step` was not called: `saved` is a full copy.
+            Undo::Off => self.restore_state(saved),
+            Undo::Armed => {
+                // Nothing evaluated: the lagged fields are as they were (the state updates
+                // only resized them and mirrored real entries onto the ghosts). The caches
+                // are dropped as a restore drops them.
+                self.cache.clear();
+                self.scratch_is_eval = false;
+                Ok(())
+            }
+            Undo::Rotated { n_next } => {
+                // (next, spare, lag) → (lag, next, spare); the promoted copy loses the ghost
+                // entries the evaluation appended (its real entries were only read).
+                std::mem::swap(&mut self.grad_v_next, &mut self.grad_v_lag);
+                self.grad_v_next.truncate(n_next);
+                std::mem::swap(&mut self.grad_v_lag, &mut self.grad_v_spare);
+                std::mem::swap(&mut self.balsara, &mut self.balsara_spare);
+                self.cache.clear();
+                self.scratch_is_eval = false;
+                Ok(())
+            }
+            Undo::Copied => {
+                let copy = std::mem::take(&mut self.undo_copy);
+                let r = self.restore_state(&copy);
+                self.undo_copy = copy;
+                r
+            }
+            Undo::Lost => Err(HydroError::Undo {
+                reason: "classic SPH undoes one evaluation per step and this step made two",
+            }),
+        }
     }
 
     fn velocity_gradient(&self) -> &[Tensor<D>] {
@@ -1106,5 +1215,51 @@ mod tests {
     fn symmetric_passes_equal_the_gather() {
         let b = Built::new();
         check_against_gather("sph", |chunk, cache| run(&b, chunk, cache));
+    }
+
+    /// `undo_step` after one evaluation puts back exactly the state `begin_step` saw (the
+    /// state as `save_state` writes it, bit for bit, on the test scene with its wall ghosts);
+    /// after two evaluations in one step, which the buffer swap cannot undo, it says so
+    /// instead of leaving a wrong state.
+    #[test]
+    fn a_step_is_undone_to_the_bit_or_refused() {
+        let b = Built::new();
+        let sys = b.sys();
+        let config = SphConfig {
+            pair_cache: true,
+            ..SphConfig::default()
+        };
+        let mut f = ClassicSph::new(KernelKind::WendlandC4, viscosity(), config);
+        let _ = passes(&b, &mut f);
+        let before = f.save_state();
+        let mut thermo = Thermo::default();
+        let mut out = Derivatives::zeros(b.n_real);
+        // The step's state: other velocities, so its gradient differs.
+        let mut moved = Built::new();
+        moved.p.vel_mut().iter_mut().for_each(|v| *v *= -1.5);
+        let sys_moved = moved.sys();
+        let mut saved = vec![1.0; 3];
+        f.begin_step(&mut saved);
+        assert!(saved.is_empty(), "classic SPH keeps no copy");
+        f.update_aux(&sys_moved, &mut thermo).unwrap();
+        f.evaluate(&sys_moved, &thermo, &mut out).unwrap();
+        assert!(
+            f.save_state() != before,
+            "the evaluation changed the lagged fields"
+        );
+        f.undo_step(&saved).unwrap();
+        let after = f.save_state();
+        assert_eq!(after.len(), before.len());
+        assert!(
+            after
+                .iter()
+                .zip(&before)
+                .all(|(a, b)| a.to_bits() == b.to_bits()),
+            "the undone state differs from the state at the step's start"
+        );
+        f.begin_step(&mut saved);
+        f.evaluate(&sys, &thermo, &mut out).unwrap();
+        f.evaluate(&sys, &thermo, &mut out).unwrap();
+        assert!(matches!(f.undo_step(&saved), Err(HydroError::Undo { .. })));
     }
 }

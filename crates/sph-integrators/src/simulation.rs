@@ -306,20 +306,17 @@ pub struct Simulation<const D: usize, F, S> {
     /// copy of the real particles (the RK2 base, and what a failed step is rolled back to),
     /// the derivative buffer the next evaluation writes into (swapped with the state's on
     /// success, so a failed evaluation leaves the last good derivatives untouched), the
-    /// compatible du/dt output, and the compatible pass's velocity and du/dt⁰ copies
-    /// extended to the ghosts.
+    /// compatible du/dt output, and the compatible pass's velocities extended to the ghosts.
     scratch: Scratch<D>,
 }
 
 /// See [`Simulation`]'s `scratch` field.
 #[derive(Default)]
 struct Scratch<const D: usize> {
-    base: Particles<D>,
+    base: StepStart<D>,
     derivs: Derivatives<D>,
     dudt: Vec<f64>,
-    rho0: Vec<f64>,
     v: Vec<Vector<D>>,
-    d0: Vec<f64>,
     /// Leapfrog: the new evaluation's v and u are written here and only become the state's
     /// once the step has passed the end-of-step check (a rejected step leaves the state's).
     v_eval: Vec<Vector<D>>,
@@ -327,6 +324,62 @@ struct Scratch<const D: usize> {
     /// The formulation's state at the start of the step (`Formulation::save_state_into`),
     /// what a failed step restores; reused from step to step.
     formulation_state: Vec<f64>,
+}
+
+/// The fields of the real particles that a step changes, copied at its start: the RK2 start
+/// state, and what a failed step is rolled back to. Masses, materials and ids are not copied
+/// (a step changes none of them), which keeps this copy at 7 (2-D) or 9 (3-D) numbers per
+/// particle instead of a whole particle set's 9 or 11 (docs/performance.md, fourteenth
+/// session). RK2 stores the start-of-step summation density in `rho`: a failed step then
+/// restores that density, which the retried step's summation gives again bit for bit.
+#[derive(Debug, Clone, Default)]
+struct StepStart<const D: usize> {
+    pos: Vec<Vector<D>>,
+    vel: Vec<Vector<D>>,
+    rho: Vec<f64>,
+    u: Vec<f64>,
+    h: Vec<f64>,
+    stress: Option<Vec<SymTensor<D>>>,
+    plastic_strain: Option<Vec<f64>>,
+}
+
+impl<const D: usize> StepStart<D> {
+    /// Copy the first `n` particles' evolving fields, reusing the storage.
+    fn copy_from(&mut self, p: &Particles<D>, n: usize) {
+        fn fill<T: Copy>(dst: &mut Vec<T>, src: &[T]) {
+            dst.clear();
+            dst.extend_from_slice(src);
+        }
+        fill(&mut self.pos, &p.pos()[..n]);
+        fill(&mut self.vel, &p.vel()[..n]);
+        fill(&mut self.rho, &p.rho()[..n]);
+        fill(&mut self.u, &p.u()[..n]);
+        fill(&mut self.h, &p.h()[..n]);
+        match p.stress() {
+            Some(src) => fill(self.stress.get_or_insert_with(Vec::new), &src[..n]),
+            None => self.stress = None,
+        }
+        match p.plastic_strain() {
+            Some(src) => fill(self.plastic_strain.get_or_insert_with(Vec::new), &src[..n]),
+            None => self.plastic_strain = None,
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    /// Heap bytes held (capacities).
+    fn bytes(&self) -> usize {
+        let v = std::mem::size_of::<Vector<D>>();
+        v * (self.pos.capacity() + self.vel.capacity())
+            + 8 * (self.rho.capacity() + self.u.capacity() + self.h.capacity())
+            + self
+                .stress
+                .as_ref()
+                .map_or(0, |s| s.capacity() * std::mem::size_of::<SymTensor<D>>())
+            + self.plastic_strain.as_ref().map_or(0, |e| 8 * e.capacity())
+    }
 }
 
 impl<const D: usize, F: Formulation<D>, S: NeighborSearch<D>> Simulation<D, F, S>
@@ -467,6 +520,7 @@ where
         self.particles.truncate(self.n_real);
         let added = new.len();
         let keep = vec![true; self.n_real];
+        let leapfrog = self.keeps_eval_state();
         for p in new {
             let v = p.vel;
             let u = p.u;
@@ -475,8 +529,10 @@ where
             if st.initialized {
                 push_zero_derivative(&mut st.derivs, v);
                 st.dudt_used.push(0.0);
-                st.v_eval.push(v);
-                st.u_eval.push(u);
+                if leapfrog {
+                    st.v_eval.push(v);
+                    st.u_eval.push(u);
+                }
             }
         }
         if self.state.initialized {
@@ -669,12 +725,10 @@ where
             + 8 * (st.dudt_used.capacity()
                 + st.u_eval.capacity()
                 + sc.dudt.capacity()
-                + sc.rho0.capacity()
-                + sc.d0.capacity()
                 + sc.u_eval.capacity()
                 + sc.formulation_state.capacity())
             + v * (st.v_eval.capacity() + sc.v.capacity() + sc.v_eval.capacity())
-            + sc.base.len() * sc.base.bytes_per_particle()
+            + sc.base.bytes()
             + 5 * self.ghosts.len();
         let n = self.particles.len();
         vec![
@@ -892,11 +946,13 @@ where
     }
 
     /// Compatible du/dt with time-centred velocities `v_c(i)` of the real particles, into
-    /// `out` (resized to the real particles).
+    /// `out` (resized to the real particles). (Computing RK2's v0 + a Δt/2 where the pass
+    /// reads it instead of into this array saves 2–3 numbers per particle but made the
+    /// compatible pass ~55 % slower, classic SPH 2-D, 2026-12-20: not done.)
     fn compatible(
         &mut self,
         v_c: impl Fn(usize) -> Vector<D> + Sync,
-        dudt0: &[f64],
+        dudt0: &mut Vec<f64>,
         out: &mut Vec<f64>,
     ) {
         let t = Instant::now();
@@ -910,16 +966,16 @@ where
             .enumerate()
             .for_each(|(i, x)| *x = v_c(i));
         self.ghosts.copy_vector(n_real, &mut v);
-        let mut d0 = std::mem::take(&mut self.scratch.d0);
-        d0.clear();
-        d0.extend_from_slice(&dudt0[..n_real]);
-        d0.resize(n, 0.0);
-        self.ghosts.copy_scalar(n_real, &mut d0);
+        // du/dt⁰ extended to the ghosts in place (and cut back after the pass): no copy of
+        // it per step.
+        dudt0.truncate(n_real);
+        dudt0.resize(n, 0.0);
+        self.ghosts.copy_scalar(n_real, dudt0);
         out.resize(n_real, 0.0);
         self.formulation
-            .compatible_dudt(&self.system(), &self.thermo, &v, &d0, out);
+            .compatible_dudt(&self.system(), &self.thermo, &v, dudt0, out);
+        dudt0.truncate(n_real);
         self.scratch.v = v;
-        self.scratch.d0 = d0;
         // Constrained particles keep their energy.
         if self.has_constraints() {
             for (i, du) in out.iter_mut().enumerate() {
@@ -969,8 +1025,10 @@ where
         self.prepare(true)?;
         self.evaluate(&mut d)?;
         self.state.dudt_used = d.dudt.clone();
-        self.state.v_eval = self.particles.vel()[..self.n_real].to_vec();
-        self.state.u_eval = self.particles.u()[..self.n_real].to_vec();
+        if self.keeps_eval_state() {
+            self.state.v_eval = self.particles.vel()[..self.n_real].to_vec();
+            self.state.u_eval = self.particles.u()[..self.n_real].to_vec();
+        }
         self.state.derivs = d;
         self.state.initialized = true;
         Ok(())
@@ -1073,12 +1131,12 @@ where
         // What a failed step must undo: the particles (copied into the reusable base buffer,
         // which is also the RK2 start state) and the formulation's private state. The
         // integrator state is only replaced once a step has succeeded.
-        self.snapshot_base();
+        let mut base = std::mem::take(&mut self.scratch.base);
+        base.copy_from(&self.particles, self.n_real);
         let mut saved_formulation = std::mem::take(&mut self.scratch.formulation_state);
-        self.formulation.save_state_into(&mut saved_formulation);
-        let base = std::mem::take(&mut self.scratch.base);
+        self.formulation.begin_step(&mut saved_formulation);
         let result = match self.config.kind {
-            IntegratorKind::Rk2 => self.step_rk2(&base, t_stop),
+            IntegratorKind::Rk2 => self.step_rk2(&mut base, t_stop),
             IntegratorKind::LeapfrogKdk => self.step_kdk(&base, t_stop),
         };
         // Whatever the phases did not account for is the update work. The end-of-step check
@@ -1098,61 +1156,37 @@ where
             Err(e) => {
                 self.roll_back(&base);
                 self.scratch.base = base;
-                let _ = self.formulation.restore_state(&saved_formulation);
+                let undone = self.formulation.undo_step(&saved_formulation);
                 self.scratch.formulation_state = saved_formulation;
                 self.search.invalidate();
                 // The formulation was reset to the last good evaluation: a leapfrog step must
                 // rebuild that evaluation's derived fields before its first kick.
                 self.refresh_eval_state = true;
+                // A formulation that cannot undo the step leaves an inconsistent state: that
+                // error, not the step's, is what the caller must see.
+                undone.map_err(|u| self.hydro_err(u))?;
                 Err(e)
             }
-        }
-    }
-
-    /// Copy the real particles into the reusable base buffer (in place when the layout
-    /// matches; ids are not copied: the base only serves as a source of the evolved fields).
-    fn snapshot_base(&mut self) {
-        let n = self.n_real;
-        let base = &self.scratch.base;
-        if base.len() != n || base.has_strength() != self.particles.has_strength() {
-            self.scratch.base = self.real_particles();
-            return;
-        }
-        let base = &mut self.scratch.base;
-        let p = &self.particles;
-        let f = base.fields_mut();
-        f.pos.copy_from_slice(&p.pos()[..n]);
-        f.vel.copy_from_slice(&p.vel()[..n]);
-        f.mass.copy_from_slice(&p.mass()[..n]);
-        f.rho.copy_from_slice(&p.rho()[..n]);
-        f.u.copy_from_slice(&p.u()[..n]);
-        f.h.copy_from_slice(&p.h()[..n]);
-        f.material.copy_from_slice(&p.material()[..n]);
-        if let (Some(s), Some(s0)) = (f.stress, p.stress()) {
-            s.copy_from_slice(&s0[..n]);
-        }
-        if let (Some(e), Some(e0)) = (f.plastic_strain, p.plastic_strain()) {
-            e.copy_from_slice(&e0[..n]);
         }
     }
 
     /// Undo a failed step: the real particles get the fields a step changes back from the
     /// base copy (a step changes neither the particle count, masses, materials nor ids), and
     /// the ghosts are dropped.
-    fn roll_back(&mut self, base: &Particles<D>) {
+    fn roll_back(&mut self, base: &StepStart<D>) {
         let n = base.len();
         self.n_real = n;
         self.particles.truncate(n);
         let f = self.particles.fields_mut();
-        f.pos.copy_from_slice(base.pos());
-        f.vel.copy_from_slice(base.vel());
-        f.rho.copy_from_slice(base.rho());
-        f.u.copy_from_slice(base.u());
-        f.h.copy_from_slice(base.h());
-        if let (Some(s), Some(s0)) = (f.stress, base.stress()) {
+        f.pos.copy_from_slice(&base.pos);
+        f.vel.copy_from_slice(&base.vel);
+        f.rho.copy_from_slice(&base.rho);
+        f.u.copy_from_slice(&base.u);
+        f.h.copy_from_slice(&base.h);
+        if let (Some(s), Some(s0)) = (f.stress, base.stress.as_deref()) {
             s.copy_from_slice(s0);
         }
-        if let (Some(e), Some(e0)) = (f.plastic_strain, base.plastic_strain()) {
+        if let (Some(e), Some(e0)) = (f.plastic_strain, base.plastic_strain.as_deref()) {
             e.copy_from_slice(e0);
         }
     }
@@ -1236,7 +1270,7 @@ where
     #[allow(clippy::too_many_arguments)]
     fn apply(
         &mut self,
-        base: &Particles<D>,
+        base: &StepStart<D>,
         rho0: &[f64],
         dt: f64,
         d: &Derivatives<D>,
@@ -1254,16 +1288,16 @@ where
                 Some((v, v_at_eval)) => v[i] + (d.dxdt[i] - v_at_eval[i]),
                 None => d.dxdt[i],
             };
-            *x = base.pos()[i] + v * dt;
+            *x = base.pos[i] + v * dt;
         });
         f.vel[..n]
             .par_iter_mut()
             .enumerate()
-            .for_each(|(i, v)| *v = base.vel()[i] + dvdt[i] * dt);
+            .for_each(|(i, v)| *v = base.vel[i] + dvdt[i] * dt);
         f.u[..n]
             .par_iter_mut()
             .enumerate()
-            .for_each(|(i, u)| *u = base.u()[i] + dudt[i] * dt);
+            .for_each(|(i, u)| *u = base.u[i] + dudt[i] * dt);
         f.rho[..n]
             .par_iter_mut()
             .enumerate()
@@ -1278,8 +1312,8 @@ where
             d.dsdt.as_ref(),
             f.stress,
             f.plastic_strain,
-            base.stress(),
-            base.plastic_strain(),
+            base.stress.as_deref(),
+            base.plastic_strain.as_deref(),
         ) {
             let (rho, u, mat) = (&*f.rho, &*f.u, &*f.material);
             let materials = &self.materials;
@@ -1309,23 +1343,35 @@ where
         }
     }
 
-    fn step_rk2(&mut self, base: &Particles<D>, t_stop: f64) -> Result<StepInfo, IntegratorError> {
+    fn step_rk2(
+        &mut self,
+        base: &mut StepStart<D>,
+        t_stop: f64,
+    ) -> Result<StepInfo, IntegratorError> {
         // Start of step: summation density and the pressures the time step needs; the
         // correction factors are recomputed after the predictor, where they are used.
         let mut rebuilt = self.prepare_with(true, false)?;
         let (dt, vote) = self.choose_dt(t_stop)?;
-        // The start state is the base copy with the density just summed.
+        // The start state is the base copy with the density just summed (the only field the
+        // summation changed).
         let n = self.n_real;
-        let mut rho0 = std::mem::take(&mut self.scratch.rho0);
-        rho0.clear();
-        rho0.extend_from_slice(&self.particles.rho()[..n]);
+        base.rho.copy_from_slice(&self.particles.rho()[..n]);
+        let base: &StepStart<D> = base;
         // Predictor: half step with the previous derivatives (spec §4.1 step 3). The state's
         // derivatives and du/dt are only read here; they are replaced once the step succeeds.
         let prev = std::mem::take(&mut self.state.derivs);
         let dudt_prev = std::mem::take(&mut self.state.dudt_used);
         let mut mid = std::mem::take(&mut self.scratch.derivs);
         let mut dudt = std::mem::take(&mut self.scratch.dudt);
-        self.apply(base, &rho0, 0.5 * dt, &prev, &prev.dvdt, &dudt_prev, None);
+        self.apply(
+            base,
+            &base.rho,
+            0.5 * dt,
+            &prev,
+            &prev.dvdt,
+            &dudt_prev,
+            None,
+        );
         self.enforce_boundaries();
         let r = self.prepare(false).and_then(|rb| {
             rebuilt += rb;
@@ -1334,15 +1380,14 @@ where
             self.dt_check(dt, &mid)?;
             // Compatible energy with the time-centred velocity v0 + a Δt/2 (= ½(v0 + v1)).
             if self.config.compatible_energy {
-                let v0 = base.vel();
-                let a = &mid.dvdt;
-                self.compatible(|i| v0[i] + a[i] * (0.5 * dt), &mid.dudt, &mut dudt);
+                let (v0, a) = (&base.vel, &mid.dvdt);
+                self.compatible(|i| v0[i] + a[i] * (0.5 * dt), &mut mid.dudt, &mut dudt);
             } else {
                 dudt.clone_from(&mid.dudt);
             }
             // Corrector: full step from the start state with the mid-point derivatives.
             self.particles.truncate(n);
-            self.apply(base, &rho0, dt, &mid, &mid.dvdt, &dudt, None);
+            self.apply(base, &base.rho, dt, &mid, &mid.dvdt, &dudt, None);
             self.enforce_boundaries();
             self.check_state()
         });
@@ -1352,14 +1397,12 @@ where
             self.state.dudt_used = dudt_prev;
             self.scratch.derivs = mid;
             self.scratch.dudt = dudt;
-            self.scratch.rho0 = rho0;
             return Err(e);
         }
         self.state.derivs = mid;
         self.scratch.derivs = prev;
         self.state.dudt_used = dudt;
         self.scratch.dudt = dudt_prev;
-        self.scratch.rho0 = rho0;
         self.state.time += dt;
         self.state.step += 1;
         self.state.dt_last = dt;
@@ -1371,7 +1414,7 @@ where
         })
     }
 
-    fn step_kdk(&mut self, base: &Particles<D>, t_stop: f64) -> Result<StepInfo, IntegratorError> {
+    fn step_kdk(&mut self, base: &StepStart<D>, t_stop: f64) -> Result<StepInfo, IntegratorError> {
         // The state holds the synchronised (x_n, v_n, u_n); the last evaluation was made on
         // (x_n, v_eval, u_eval) and the formulation still holds that evaluation's fields.
         if std::mem::take(&mut self.refresh_eval_state) {
@@ -1385,19 +1428,19 @@ where
         }
         let (dt, vote) = self.choose_dt(t_stop)?;
         let n = self.n_real;
-        let d = std::mem::take(&mut self.state.derivs);
+        let mut d = std::mem::take(&mut self.state.derivs);
         let v_n: Vec<Vector<D>> = self.particles.vel()[..n].to_vec();
         let v_h: Vec<Vector<D>> = (0..n).map(|i| v_n[i] + d.dvdt[i] * (0.5 * dt)).collect();
         // Kick 1, compatible with the last evaluation: its state is restored for the pass.
         let mut du1 = Vec::new();
         if self.config.compatible_energy {
             self.swap_eval_state();
-            self.compatible(|i| (v_n[i] + v_h[i]) * 0.5, &d.dudt, &mut du1);
+            self.compatible(|i| (v_n[i] + v_h[i]) * 0.5, &mut d.dudt, &mut du1);
             self.swap_eval_state();
         } else {
             du1.clone_from(&d.dudt);
         }
-        let u_h: Vec<f64> = (0..n).map(|i| base.u()[i] + du1[i] * (0.5 * dt)).collect();
+        let u_h: Vec<f64> = (0..n).map(|i| base.u[i] + du1[i] * (0.5 * dt)).collect();
         // Drift with the half-step velocity; predicted v, u for the evaluation.
         let v_pred: Vec<Vector<D>> = (0..n).map(|i| v_h[i] + d.dvdt[i] * (0.5 * dt)).collect();
         let du_half: Vec<f64> = du1.iter().map(|x| x * 0.5).collect();
@@ -1406,11 +1449,11 @@ where
         let v_at_eval = if self.state.v_eval.len() == n {
             std::mem::take(&mut self.state.v_eval)
         } else {
-            base.vel().to_vec()
+            base.vel.clone()
         };
         self.apply(
             base,
-            base.rho(),
+            &base.rho,
             dt,
             &d,
             &d.dvdt,
@@ -1445,7 +1488,7 @@ where
         let v_1: Vec<Vector<D>> = (0..n).map(|i| v_h[i] + next.dvdt[i] * (0.5 * dt)).collect();
         let mut du2 = std::mem::take(&mut self.scratch.dudt);
         if self.config.compatible_energy {
-            self.compatible(|i| (v_h[i] + v_1[i]) * 0.5, &next.dudt, &mut du2);
+            self.compatible(|i| (v_h[i] + v_1[i]) * 0.5, &mut next.dudt, &mut du2);
         } else {
             du2.clone_from(&next.dudt);
         }
@@ -1492,6 +1535,13 @@ where
 
     /// Exchange the current velocities and energies of the real particles with those of the
     /// last evaluation's state, and refresh the ghosts' copies.
+    /// True for the integrators that keep the last evaluation's v and u beside the state
+    /// (leapfrog KDK's first kick evaluates its compatible pass there); RK2 does not need
+    /// them, and not keeping them saves 3 (2-D) or 4 (3-D) numbers per particle.
+    fn keeps_eval_state(&self) -> bool {
+        self.config.kind == IntegratorKind::LeapfrogKdk
+    }
+
     fn swap_eval_state(&mut self) {
         let n = self.n_real;
         if self.state.v_eval.len() != n {
@@ -1503,6 +1553,14 @@ where
                 std::mem::swap(&mut f.vel[i], &mut self.state.v_eval[i]);
                 std::mem::swap(&mut f.u[i], &mut self.state.u_eval[i]);
             }
+        }
+        // Mirror the swapped velocities onto the ghosts, if the ghosts are there: after a
+        // rolled-back step the particles are the real ones only (the next `prepare`
+        // rebuilds the ghosts), and mirroring onto them indexed past the end (found by
+        // `rejected_steps_undo_classic_sph_exactly_as_a_copy_would`: leapfrog with retries
+        // and walls panicked).
+        if self.particles.len() != n + self.ghosts.len() {
+            return;
         }
         let mut v = self.particles.vel().to_vec();
         self.ghosts.copy_vector(n, &mut v);

@@ -1,7 +1,8 @@
 //! Sod shock tube (validation.md §1.2–1.4) with classic SPH against the exact Riemann solution.
 
 use fsisph_hydro::{
-    ClassicSph, LimitedMonaghanGingold, Material, Materials, MonaghanGingold, SphConfig,
+    ClassicSph, Derivatives, DtVote, Formulation, HydroError, HydroSystem, LimitedMonaghanGingold,
+    Material, Materials, MonaghanGingold, SphConfig, Thermo,
 };
 use sph_analysis::norms::mean_norms;
 use sph_analysis::riemann::{GasState, solve};
@@ -22,6 +23,21 @@ struct SodResult {
 type SodSim = Simulation<1, ClassicSph<1, WendlandC4, LimitedMonaghanGingold>, CellList>;
 
 fn sod_sim(n_left: usize, kind: IntegratorKind) -> SodSim {
+    let icfg = IntegratorConfig {
+        kind,
+        ..Default::default()
+    };
+    sod_sim_with(n_left, icfg, false, |f| f)
+}
+
+/// The Sod set-up with integrator settings `icfg`, the Balsara switch on or off, and the
+/// classic-SPH formulation passed through `wrap`.
+fn sod_sim_with<F: Formulation<1>>(
+    n_left: usize,
+    icfg: IntegratorConfig,
+    balsara: bool,
+    wrap: impl FnOnce(ClassicSph<1, WendlandC4, LimitedMonaghanGingold>) -> F,
+) -> Simulation<1, F, CellList> {
     let gamma = 1.4;
     let mut materials = Materials::new();
     materials
@@ -64,16 +80,12 @@ fn sod_sim(n_left: usize, kind: IntegratorKind) -> SodSim {
         MonaghanGingold {
             c_l: 1.0,
             c_q: 2.0,
-            balsara: false,
+            balsara,
             epsilon2: 1e-2,
         },
         n_per_h,
     );
-    let sph = ClassicSph::new(WendlandC4, q, cfg);
-    let icfg = IntegratorConfig {
-        kind,
-        ..Default::default()
-    };
+    let sph = wrap(ClassicSph::new(WendlandC4, q, cfg));
     let mut sim =
         Simulation::new(p, materials, Domain::open(), sph, CellList::default(), icfg).unwrap();
     sim.add_wall(ReflectingWall {
@@ -176,4 +188,124 @@ fn leapfrog_drifts_with_the_half_step_velocity() {
         moved += usize::from(a0[i].x != 0.0);
     }
     assert!(moved > 10, "only {moved} accelerated particles checked");
+}
+
+/// A formulation that undoes a failed step the trait's default way, by restoring a copy of
+/// its whole state (`begin_step` and `undo_step` not overridden): the reference for the
+/// buffer swap with which classic SPH undoes its evaluation.
+struct UndoByCopy<F>(F);
+
+impl<F: Formulation<1>> Formulation<1> for UndoByCopy<F> {
+    fn name(&self) -> &'static str {
+        self.0.name()
+    }
+    fn kernel_extent(&self) -> f64 {
+        self.0.kernel_extent()
+    }
+    fn pre_step(&mut self, sys: &HydroSystem<'_, 1>, rho: &mut [f64]) -> Result<(), HydroError> {
+        self.0.pre_step(sys, rho)
+    }
+    fn update_aux(
+        &mut self,
+        sys: &HydroSystem<'_, 1>,
+        thermo: &mut Thermo,
+    ) -> Result<(), HydroError> {
+        self.0.update_aux(sys, thermo)
+    }
+    fn update_thermo(
+        &mut self,
+        sys: &HydroSystem<'_, 1>,
+        thermo: &mut Thermo,
+    ) -> Result<(), HydroError> {
+        self.0.update_thermo(sys, thermo)
+    }
+    fn evaluate(
+        &mut self,
+        sys: &HydroSystem<'_, 1>,
+        thermo: &Thermo,
+        out: &mut Derivatives<1>,
+    ) -> Result<(), HydroError> {
+        self.0.evaluate(sys, thermo, out)
+    }
+    fn compatible_dudt(
+        &self,
+        sys: &HydroSystem<'_, 1>,
+        thermo: &Thermo,
+        v_half: &[Vector<1>],
+        dudt0: &[f64],
+        out: &mut [f64],
+    ) {
+        self.0.compatible_dudt(sys, thermo, v_half, dudt0, out)
+    }
+    fn save_state_into(&self, out: &mut Vec<f64>) {
+        self.0.save_state_into(out)
+    }
+    fn memory_bytes(&self) -> usize {
+        self.0.memory_bytes()
+    }
+    fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError> {
+        self.0.restore_state(data)
+    }
+    fn particles_changed(&mut self, keep: &[bool], added: usize) {
+        self.0.particles_changed(keep, added)
+    }
+    fn dt_vote(
+        &self,
+        sys: &HydroSystem<'_, 1>,
+        thermo: &Thermo,
+        derivs: &Derivatives<1>,
+        cfl: f64,
+    ) -> DtVote {
+        self.0.dt_vote(sys, thermo, derivs, cfl)
+    }
+    fn velocity_gradient(&self) -> &[sph_core::Tensor<1>] {
+        self.0.velocity_gradient()
+    }
+}
+
+/// Classic SPH undoes a rejected step by swapping back the buffers its evaluation retired
+/// instead of restoring a copy of its state (`Formulation::undo_step`; 72 B per particle
+/// less in 2-D). With the mid-step Δt check at its strictest (fraction 1, so that many steps
+/// are rejected and retried from their start) RK2 and leapfrog Sod runs, walls and their
+/// ghosts included, end bitwise where the same runs end when every rejected step is undone
+/// from a copy; and they do retry (the comparison would be empty otherwise).
+#[test]
+fn rejected_steps_undo_classic_sph_exactly_as_a_copy_would() {
+    for kind in [IntegratorKind::Rk2, IntegratorKind::LeapfrogKdk] {
+        let icfg = IntegratorConfig {
+            kind,
+            dt_check_fraction: 1.0,
+            step_retries: 10,
+            ..Default::default()
+        };
+        // The Balsara switch on, so that its factors are part of what is undone.
+        let mut swap = sod_sim_with(100, icfg.clone(), true, |f| f);
+        let mut copy = sod_sim_with(100, icfg, true, UndoByCopy);
+        let t_end = 0.05;
+        while swap.time() < t_end {
+            swap.step(t_end).unwrap();
+        }
+        while copy.time() < t_end {
+            copy.step(t_end).unwrap();
+        }
+        assert!(
+            swap.retried_steps() >= 5,
+            "{kind:?}: {}",
+            swap.retried_steps()
+        );
+        assert_eq!(swap.retried_steps(), copy.retried_steps(), "{kind:?}");
+        let (a, b) = (swap.real_particles(), copy.real_particles());
+        let bits = |p: &Particles<1>| -> Vec<u64> {
+            p.pos()
+                .iter()
+                .chain(p.vel())
+                .map(|v| v.x)
+                .chain(p.u().iter().copied())
+                .chain(p.rho().iter().copied())
+                .chain(p.h().iter().copied())
+                .map(f64::to_bits)
+                .collect()
+        };
+        assert!(bits(&a) == bits(&b), "{kind:?}: the two undos diverged");
+    }
 }

@@ -525,8 +525,8 @@ pub struct SphSpec {
     pub density_sum: DensitySumSpec,
     /// Keep per-pair values of the evaluation for the compatible-energy pass of classic SPH
     /// and PSPH (bitwise the same run, less work, 8·(1 or D) bytes per pair). Unset: each
-    /// formulation's default (off for SPH, whose memory target is 1 KB per particle; on for
-    /// PSPH since 2026-12-19). FSISPH's is `fsisph.options.pair_cache` (on in its presets).
+    /// formulation's default (on for SPH since 2026-12-20 and for PSPH since 2026-12-19).
+    /// FSISPH's is `fsisph.options.pair_cache` (on in its presets).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pair_cache: Option<bool>,
     /// Classic SPH only: count other-material neighbours in the density sum with the
