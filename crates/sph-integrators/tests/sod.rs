@@ -279,7 +279,7 @@ fn rejected_steps_undo_classic_sph_exactly_as_a_copy_would() {
             ..Default::default()
         };
         // The Balsara switch on, so that its factors are part of what is undone.
-        let mut swap = sod_sim_with(100, icfg.clone(), true, |f| f);
+        let mut swap = sod_sim_with(100, icfg, true, |f| f);
         let mut copy = sod_sim_with(100, icfg, true, UndoByCopy);
         let t_end = 0.05;
         while swap.time() < t_end {
