@@ -15,7 +15,7 @@
 //!
 //! `cache` / `nocache` turn the formulation's pair cache for the compatible-energy pass on /
 //! off; without either the formulation's default holds (on for PSPH and FSISPH since
-//! 2026-12-19, off for classic SPH).
+//! 2026-12-19, for classic SPH since 2026-12-20).
 //!
 //! `linear` / `nolinear` turn FSISPH's linear gradient correction
 //! (`fsisph.options.linear_correction`) on / off; without either the preset decides (on in
@@ -127,7 +127,8 @@ fn parse_args() -> Result<Args, String> {
         a.n_per_h = if a.dim == 2 { 4.0 } else { 2.29 };
     }
     // The defaults: on for FSISPH (both presets) and PSPH, off for classic SPH.
-    a.cache = cache.unwrap_or(a.formulation != "sph");
+    a.cache =
+        cache.unwrap_or(a.formulation != "sph" || fsisph_hydro::SphConfig::default().pair_cache);
     Ok(a)
 }
 
