@@ -317,6 +317,13 @@ where
         }
     }
 
+    /// Forget what the last evaluation left for the compatible pass (its pair cache and
+    /// per-pass factors), as a restore does.
+    fn drop_evaluation(&mut self) {
+        self.cache.clear();
+        self.scratch_is_eval = false;
+    }
+
     /// The options.
     pub fn config(&self) -> &SphConfig {
         &self.config
@@ -1029,12 +1036,10 @@ where
         match std::mem::replace(&mut self.undo, Undo::Off) {
             // `begin_step` was not called: `saved` is a full copy.
             Undo::Off => self.restore_state(saved),
+            // Nothing evaluated: the lagged fields are as they were (the state updates only
+            // resized them and mirrored real entries onto the ghosts).
             Undo::Armed => {
-                // Nothing evaluated: the lagged fields are as they were (the state updates
-                // only resized them and mirrored real entries onto the ghosts). The caches
-                // are dropped as a restore drops them.
-                self.cache.clear();
-                self.scratch_is_eval = false;
+                self.drop_evaluation();
                 Ok(())
             }
             Undo::Rotated { n_next } => {
@@ -1044,8 +1049,7 @@ where
                 self.grad_v_next.truncate(n_next);
                 std::mem::swap(&mut self.grad_v_lag, &mut self.grad_v_spare);
                 std::mem::swap(&mut self.balsara, &mut self.balsara_spare);
-                self.cache.clear();
-                self.scratch_is_eval = false;
+                self.drop_evaluation();
                 Ok(())
             }
             Undo::Copied => {

@@ -321,8 +321,9 @@ struct Scratch<const D: usize> {
     /// once the step has passed the end-of-step check (a rejected step leaves the state's).
     v_eval: Vec<Vector<D>>,
     u_eval: Vec<f64>,
-    /// The formulation's state at the start of the step (`Formulation::save_state_into`),
-    /// what a failed step restores; reused from step to step.
+    /// What `Formulation::begin_step` saved of the formulation's state at the start of the
+    /// step (a full copy by default, nothing for classic SPH), what `undo_step` gets after a
+    /// failed step; reused from step to step.
     formulation_state: Vec<f64>,
 }
 
@@ -1266,15 +1267,13 @@ where
         Ok(())
     }
 
-    /// Advance the real particles from `base` (densities `rho0`) by `dt` with the given rates.
-    #[allow(clippy::too_many_arguments)]
+    /// Advance the real particles from `base` by `dt` with the rates `d` and the energy rate
+    /// `dudt`.
     fn apply(
         &mut self,
         base: &StepStart<D>,
-        rho0: &[f64],
         dt: f64,
         d: &Derivatives<D>,
-        dvdt: &[Vector<D>],
         dudt: &[f64],
         v_drift: Option<(&[Vector<D>], &[Vector<D>])>,
     ) {
@@ -1293,7 +1292,7 @@ where
         f.vel[..n]
             .par_iter_mut()
             .enumerate()
-            .for_each(|(i, v)| *v = base.vel[i] + dvdt[i] * dt);
+            .for_each(|(i, v)| *v = base.vel[i] + d.dvdt[i] * dt);
         f.u[..n]
             .par_iter_mut()
             .enumerate()
@@ -1301,7 +1300,7 @@ where
         f.rho[..n]
             .par_iter_mut()
             .enumerate()
-            .for_each(|(i, r)| *r = rho0[i] + d.drhodt[i] * dt);
+            .for_each(|(i, r)| *r = base.rho[i] + d.drhodt[i] * dt);
         f.h[..n].copy_from_slice(&d.h_ideal);
         // Deviatoric stress (spec §6): S ← S⁰ + Δt Ṡ, the 3-D trace removed, then von Mises
         // radial return with the material's μ and Y at the new state. Fluids keep S = 0.
@@ -1363,15 +1362,7 @@ where
         let dudt_prev = std::mem::take(&mut self.state.dudt_used);
         let mut mid = std::mem::take(&mut self.scratch.derivs);
         let mut dudt = std::mem::take(&mut self.scratch.dudt);
-        self.apply(
-            base,
-            &base.rho,
-            0.5 * dt,
-            &prev,
-            &prev.dvdt,
-            &dudt_prev,
-            None,
-        );
+        self.apply(base, 0.5 * dt, &prev, &dudt_prev, None);
         self.enforce_boundaries();
         let r = self.prepare(false).and_then(|rb| {
             rebuilt += rb;
@@ -1387,7 +1378,7 @@ where
             }
             // Corrector: full step from the start state with the mid-point derivatives.
             self.particles.truncate(n);
-            self.apply(base, &base.rho, dt, &mid, &mid.dvdt, &dudt, None);
+            self.apply(base, dt, &mid, &dudt, None);
             self.enforce_boundaries();
             self.check_state()
         });
@@ -1451,15 +1442,7 @@ where
         } else {
             base.vel.clone()
         };
-        self.apply(
-            base,
-            &base.rho,
-            dt,
-            &d,
-            &d.dvdt,
-            &du1,
-            Some((&v_h, &v_at_eval)),
-        );
+        self.apply(base, dt, &d, &du1, Some((&v_h, &v_at_eval)));
         self.state.v_eval = v_at_eval;
         {
             let f = self.particles.fields_mut();
