@@ -292,7 +292,6 @@ pub struct Simulation<const D: usize, F, S> {
     outflows: Vec<Outflow>,
     frozen: Vec<sph_core::MaterialId>,
     config: IntegratorConfig,
-    radii: Vec<f64>,
     rebuilds: usize,
     /// Factor on the step size while a rejected step is retried (1 otherwise; spec §4.1).
     dt_multiplier: f64,
@@ -480,7 +479,6 @@ where
             outflows: Vec::new(),
             frozen: Vec::new(),
             config,
-            radii: Vec::new(),
             rebuilds: 0,
             dt_multiplier: 1.0,
             retried_steps: 0,
@@ -702,8 +700,9 @@ where
     /// `"particles"` (real and ghost), `"integrator"` (the last derivatives, du/dt, the copy
     /// of the formulation state a failed step restores, the leapfrog copies and the reusable
     /// step buffers), `"thermo"` (pressure, sound speed),
-    /// `"neighbour table"` and `"search"` (the Verlet list's reference positions and radii
-    /// plus the radii passed to it, from their documented layout). The formulation's own
+    /// `"neighbour table"` and `"search"` (the Verlet list's reference positions and smoothing
+    /// lengths, from their documented layout; the radii are computed where the search needs
+    /// them, and R + skin exists only during a rebuild). The formulation's own
     /// arrays are not included (the formulation trait does not report them).
     pub fn memory_bytes(&self) -> Vec<(&'static str, usize)> {
         let v = std::mem::size_of::<Vector<D>>();
@@ -740,7 +739,7 @@ where
                 8 * (self.thermo.pressure.capacity() + self.thermo.sound_speed.capacity()),
             ),
             ("neighbour table", self.search.list().table_bytes()),
-            ("search", n * (v + 8) + 8 * self.radii.capacity()),
+            ("search", n * (v + 8)),
         ]
     }
 
@@ -864,13 +863,16 @@ where
     }
 
     fn update_neighbors(&mut self) -> Result<bool, IntegratorError> {
+        // Support radii R = κ h, computed where the search needs them (no array of them).
         let extent = self.formulation.kernel_extent();
-        self.radii.clear();
-        self.radii
-            .extend(self.particles.h().iter().map(|h| extent * h));
         let rebuilt = self
             .search
-            .update(self.particles.pos(), &self.radii, &self.domain)
+            .update_scaled(
+                self.particles.pos(),
+                self.particles.h(),
+                extent,
+                &self.domain,
+            )
             .map_err(|source| IntegratorError::Neighbors {
                 step: self.state.step,
                 time: self.state.time,
@@ -1358,10 +1360,13 @@ where
         let base: &StepStart<D> = base;
         // Predictor: half step with the previous derivatives (spec §4.1 step 3). The state's
         // derivatives and du/dt are only read here; they are replaced once the step succeeds.
-        let prev = std::mem::take(&mut self.state.derivs);
+        let mut prev = std::mem::take(&mut self.state.derivs);
         let dudt_prev = std::mem::take(&mut self.state.dudt_used);
         let mut mid = std::mem::take(&mut self.scratch.derivs);
-        let mut dudt = std::mem::take(&mut self.scratch.dudt);
+        // The previous evaluation's own du/dt was only the weights of its compatible pass, and
+        // neither the predictor nor a retry reads it: its buffer takes this step's compatible
+        // du/dt (one array fewer than a separate output buffer).
+        let mut dudt = std::mem::take(&mut prev.dudt);
         self.apply(base, 0.5 * dt, &prev, &dudt_prev, None);
         self.enforce_boundaries();
         let r = self.prepare(false).and_then(|rb| {
@@ -1383,17 +1388,18 @@ where
             self.check_state()
         });
         if let Err(e) = r {
-            // Nothing of the integrator state was replaced yet: put the buffers back.
+            // Nothing of the integrator state was replaced yet: put the buffers back (the
+            // previous evaluation's du/dt buffer now holds scratch, which nothing reads).
+            prev.dudt = dudt;
             self.state.derivs = prev;
             self.state.dudt_used = dudt_prev;
             self.scratch.derivs = mid;
-            self.scratch.dudt = dudt;
             return Err(e);
         }
         self.state.derivs = mid;
+        prev.dudt = dudt_prev;
         self.scratch.derivs = prev;
         self.state.dudt_used = dudt;
-        self.scratch.dudt = dudt_prev;
         self.state.time += dt;
         self.state.step += 1;
         self.state.dt_last = dt;

@@ -132,13 +132,26 @@ impl<const D: usize> Domain<D> {
         pos: &[Vector<D>],
         radii: Option<(&[f64], f64)>,
     ) -> Result<(), NeighborError> {
+        self.validate_with(
+            pos,
+            radii.map(|(r, extra)| (r.len(), |i: usize| r[i], extra)),
+        )
+    }
+
+    /// As [`Domain::validate`] with the radii given as `(count, radius of i, extra)`, for
+    /// callers that compute them on the fly.
+    pub(crate) fn validate_with(
+        &self,
+        pos: &[Vector<D>],
+        radii: Option<(usize, impl Fn(usize) -> f64, f64)>,
+    ) -> Result<(), NeighborError> {
         self.validate_box()?;
-        if let Some((r, _)) = radii
-            && r.len() != pos.len()
+        if let Some((len, _, _)) = &radii
+            && *len != pos.len()
         {
             return Err(NeighborError::LengthMismatch {
                 positions: pos.len(),
-                radii: r.len(),
+                radii: *len,
             });
         }
         if pos.len() > u32::MAX as usize {
@@ -167,8 +180,8 @@ impl<const D: usize> Domain<D> {
                     });
                 }
             }
-            if let Some((r, extra)) = radii {
-                let ri = r[i];
+            if let Some((_, r, extra)) = &radii {
+                let (ri, extra) = (r(i), *extra);
                 if !(ri.is_finite() && ri > 0.0) {
                     return Err(NeighborError::InvalidRadius {
                         index: i,

@@ -49,7 +49,10 @@ pub struct VerletList<const D: usize, S> {
     skin: f64,
     list: NeighborList,
     ref_pos: Vec<Vector<D>>,
-    ref_radii: Vec<f64>,
+    /// The radii of the last build, as the base values they were computed from
+    /// (R⁰_i = `ref_scale` · `ref_base[i]`).
+    ref_base: Vec<f64>,
+    ref_scale: f64,
     ref_domain: Option<Domain<D>>,
     builds: usize,
 }
@@ -69,7 +72,8 @@ where
             skin,
             list: NeighborList::new(),
             ref_pos: Vec::new(),
-            ref_radii: Vec::new(),
+            ref_base: Vec::new(),
+            ref_scale: 1.0,
             ref_domain: None,
             builds: 0,
         })
@@ -111,22 +115,7 @@ where
         radii: &[f64],
         domain: &Domain<D>,
     ) -> Result<Option<f64>, NeighborError> {
-        domain.validate(pos, Some((radii, 0.0)))?;
-        if self.ref_domain.as_ref() != Some(domain) || pos.len() != self.ref_pos.len() {
-            return Ok(None);
-        }
-        let min_image = domain.min_image();
-        let dx2 = pos
-            .par_iter()
-            .zip(&self.ref_pos)
-            .map(|(p, p0)| norm2(&min_image.displacement(p, p0)))
-            .reduce(|| 0.0, f64::max);
-        let dr = radii
-            .par_iter()
-            .zip(&self.ref_radii)
-            .map(|(r, r0)| (r - r0).max(0.0))
-            .reduce(|| 0.0, f64::max);
-        Ok(Some(2.0 * dx2.sqrt() + dr))
+        self.drift_of(pos, radii, 1.0, domain)
     }
 
     /// Make the table valid for the given state, rebuilding only if the criterion
@@ -137,18 +126,89 @@ where
         radii: &[f64],
         domain: &Domain<D>,
     ) -> Result<bool, NeighborError> {
-        if let Some(drift) = self.drift(pos, radii, domain)?
+        self.update_of(pos, radii, 1.0, domain)
+    }
+
+    /// As [`VerletList::update`] with the radii R_i = `scale` · `h_i` (e.g. the kernel
+    /// extent times the smoothing lengths), computed where they are used instead of being
+    /// passed as an array: a simulation keeps no array of radii. The radii are the bits of
+    /// `scale * h[i]`, and the table is the one `update` gives for an array of them. The
+    /// reference the next check compares against is `h` itself, so switching between `update`
+    /// and `update_scaled` (or changing `scale`) forces a rebuild.
+    ///
+    /// ```
+    /// use sph_core::Vector;
+    /// use sph_neighbors::{CellList, Domain, VerletList};
+    ///
+    /// let pos: Vec<Vector<1>> = (0..5).map(|i| Vector::<1>::new(i as f64)).collect();
+    /// let h = vec![0.6; 5];
+    /// let mut v = VerletList::new(CellList::default(), 0.4).unwrap();
+    /// assert!(v.update_scaled(&pos, &h, 2.0, &Domain::open()).unwrap());
+    /// assert_eq!(v.list().row(2), &[1, 3]); // R = 1.2, grown to 1.6 for the build
+    /// assert!(!v.update_scaled(&pos, &h, 2.0, &Domain::open()).unwrap()); // still valid
+    /// ```
+    pub fn update_scaled(
+        &mut self,
+        pos: &[Vector<D>],
+        h: &[f64],
+        scale: f64,
+        domain: &Domain<D>,
+    ) -> Result<bool, NeighborError> {
+        self.update_of(pos, h, scale, domain)
+    }
+
+    /// `drift` for the radii `scale * base[i]`; `scale` 1 gives the radii themselves, bit for
+    /// bit (multiplying by 1 is exact).
+    fn drift_of(
+        &self,
+        pos: &[Vector<D>],
+        base: &[f64],
+        scale: f64,
+        domain: &Domain<D>,
+    ) -> Result<Option<f64>, NeighborError> {
+        domain.validate_with(pos, Some((base.len(), |i: usize| scale * base[i], 0.0)))?;
+        if self.ref_domain.as_ref() != Some(domain)
+            || pos.len() != self.ref_pos.len()
+            || self.ref_scale.to_bits() != scale.to_bits()
+        {
+            return Ok(None);
+        }
+        let min_image = domain.min_image();
+        let dx2 = pos
+            .par_iter()
+            .zip(&self.ref_pos)
+            .map(|(p, p0)| norm2(&min_image.displacement(p, p0)))
+            .reduce(|| 0.0, f64::max);
+        let dr = base
+            .par_iter()
+            .zip(&self.ref_base)
+            .map(|(b, b0)| (scale * b - scale * b0).max(0.0))
+            .reduce(|| 0.0, f64::max);
+        Ok(Some(2.0 * dx2.sqrt() + dr))
+    }
+
+    fn update_of(
+        &mut self,
+        pos: &[Vector<D>],
+        base: &[f64],
+        scale: f64,
+        domain: &Domain<D>,
+    ) -> Result<bool, NeighborError> {
+        if let Some(drift) = self.drift_of(pos, base, scale, domain)?
             && drift <= self.skin * (1.0 - SKIN_MARGIN)
         {
             return Ok(false);
         }
-        let grown: Vec<f64> = radii.iter().map(|r| r + self.skin).collect();
+        // The search radii R + s exist only during the build.
+        let grown: Vec<f64> = base.iter().map(|b| scale * b + self.skin).collect();
         self.search
             .build_into(pos, &grown, domain, &mut self.list)?;
+        drop(grown);
         self.ref_pos.clear();
         self.ref_pos.extend_from_slice(pos);
-        self.ref_radii.clear();
-        self.ref_radii.extend_from_slice(radii);
+        self.ref_base.clear();
+        self.ref_base.extend_from_slice(base);
+        self.ref_scale = scale;
         self.ref_domain = Some(*domain);
         self.builds += 1;
         Ok(true)

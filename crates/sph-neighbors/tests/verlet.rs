@@ -100,3 +100,50 @@ fn rebuilds_exactly_past_half_the_skin() {
     assert!(v.update(&pos[..26], &r2[..26], &domain).unwrap());
     assert_eq!(v.builds(), 4);
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// `update_scaled(pos, h, κ)` is `update(pos, κ·h)` without the array: the same rebuild
+    /// decisions and bitwise the same table through a sequence of moves and h changes (some
+    /// within the skin, some past it), and an error for the same bad input.
+    #[test]
+    fn scaled_radii_equal_an_array_of_them(
+        c in case::<2>(150),
+        steps in prop::collection::vec((0.0f64..1.0, 0.0f64..std::f64::consts::TAU, 0.9f64..1.1), 4),
+        kappa in 1.0f64..3.0,
+        skin_frac in 0.05f64..0.4,
+    ) {
+        let half = 0.5 * (c.domain.hi[0] - c.domain.lo[0]);
+        let skin = skin_frac * half;
+        let r_max = c.radii.iter().copied().fold(0.0, f64::max);
+        // h such that κ h + skin stays below L/2 (with room for the 10 % h growth below).
+        let fit = if c.domain.any_periodic() { ((half - 1.2 * skin) / (1.1 * 1.1 * r_max)).min(1.0) } else { 1.0 };
+        prop_assume!(fit > 0.0);
+        let mut h: Vec<f64> = c.radii.iter().map(|r| r * fit / kappa).collect();
+        let mut pos = c.pos.clone();
+        let mut a = VerletList::new(CellList::default(), skin).unwrap();
+        let mut b = VerletList::new(CellList::default(), skin).unwrap();
+        for (k, &(f, th, g)) in steps.iter().enumerate() {
+            let radii: Vec<f64> = h.iter().map(|h| kappa * h).collect();
+            let ra = a.update(&pos, &radii, &c.domain).unwrap();
+            let rb = b.update_scaled(&pos, &h, kappa, &c.domain).unwrap();
+            prop_assert_eq!(ra, rb, "rebuild decision at update {}", k);
+            prop_assert_eq!(a.list(), b.list());
+            prop_assert_eq!(a.builds(), b.builds());
+            for (i, p) in pos.iter_mut().enumerate() {
+                let d = 0.4 * skin * f * ((i % 3) as f64);
+                *p = c.domain.wrap(&(*p + Vector::<2>::new(th.cos(), th.sin()) * d));
+            }
+            if k % 2 == 1 {
+                h.iter_mut().for_each(|h| *h *= g);
+            }
+        }
+        let mut bad = h.clone();
+        bad[0] = -1.0;
+        let radii: Vec<f64> = bad.iter().map(|h| kappa * h).collect();
+        let ea = a.update(&pos, &radii, &c.domain).unwrap_err().to_string();
+        let eb = b.update_scaled(&pos, &bad, kappa, &c.domain).unwrap_err().to_string();
+        prop_assert_eq!(ea, eb);
+    }
+}
