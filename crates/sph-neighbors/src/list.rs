@@ -151,13 +151,15 @@ pub enum FillStrategy {
 pub(crate) const CHUNK: usize = 2048;
 
 /// Chunks per wave of a buffered fill: at most an eighth of the chunks (the transient stays
-/// under ~1/8 of the table), at least 2 per thread (balance), at most 16 per thread
-/// (barriers). The wave size only schedules the work: rows and their order are those of the
-/// chunks, whatever the thread count.
+/// under ~1/8 of the table), at least 2 per thread (balance), at most 4 per thread. The cap
+/// bounds the transient at large N (8 chunks of 2 048 rows at 2 threads, ~4 MB in 2-D): at
+/// 10⁶ particles a cap of 16 per thread held 34 MiB (2-D) / 60 MiB (3-D) more at the peak for
+/// the same build time within the noise (docs/performance.md, 2026-12-21). The wave size only
+/// schedules the work: rows and their order are those of the chunks, whatever the thread count.
 pub(crate) fn wave_size(nchunks: usize) -> usize {
     let threads = rayon::current_num_threads();
     (nchunks / 8)
-        .clamp(2 * threads, 16 * threads)
+        .clamp(2 * threads, 4 * threads)
         .min(nchunks)
         .max(1)
 }
