@@ -867,7 +867,11 @@ where
     }
 
     /// What the compatible pass keeps of a pair seen from i: A_ij = −(a_i + a_j), then the
-    /// (α, β) of i's share and of j's (j's view of the pair, for the symmetric pass).
+    /// shares' (α, β) of i and of j (j's view of the pair, for the symmetric pass): with the
+    /// paper's f_ij partition [α_i, β_i, α_j, β_j]; with the defect split [α_lo, β_i, β_j],
+    /// α_lo the weight of the lower index, the other weight being 1 − α_lo with the bits
+    /// `partition` gives it (so the pair costs [`Self::cache_stride`] = D + 3 numbers, not
+    /// D + 4: one f64 less per cached pair). [`Self::share`] reads either layout.
     #[inline(always)]
     fn compatible_values(
         &self,
@@ -878,7 +882,46 @@ where
         buf: &mut Vec<f64>,
     ) {
         buf.extend_from_slice((-(c.pa.a_i + c.pa.a_j)).as_slice());
-        buf.extend_from_slice(&self.partition(i, j, c.e_i, Self::e_j(j, c, vl), c.d));
+        self.pack_shares(i, j, c.e_i, Self::e_j(j, c, vl), c.d, buf);
+    }
+
+    /// The shares' part of [`Self::compatible_values`]: `partition(i, j, e_i, e_j, d)` in the
+    /// layout [`Self::share`] reads.
+    #[inline(always)]
+    fn pack_shares(&self, i: usize, j: usize, e_i: f64, e_j: f64, d: f64, buf: &mut Vec<f64>) {
+        let [w_i, b_i, w_j, b_j] = self.partition(i, j, e_i, e_j, d);
+        if self.split_weights() {
+            buf.extend_from_slice(&[if i < j { w_i } else { w_j }, b_i, b_j]);
+        } else {
+            buf.extend_from_slice(&[w_i, b_i, w_j, b_j]);
+        }
+    }
+
+    /// Whether every pair's weights are w and 1 − w (the defect split): the cache then keeps
+    /// one weight per pair.
+    #[inline(always)]
+    fn split_weights(&self) -> bool {
+        self.config.energy_partition == EnergyPartition::DefectSplit
+    }
+
+    /// Numbers per pair in [`Self::compatible_values`].
+    fn cache_stride(&self) -> usize {
+        D + if self.split_weights() { 3 } else { 4 }
+    }
+
+    /// `me`'s share (α, β) of a pair from its [`Self::compatible_values`] `e` (visited from
+    /// `me` unless `from_j`, `ot` the other particle): the values `partition` gave `me`.
+    #[inline(always)]
+    fn share(&self, me: usize, ot: usize, e: &[f64], from_j: bool) -> (f64, f64) {
+        if self.split_weights() {
+            let lo = e[D];
+            // `partition`: the lower index gets w_lo, the other 1 − w_lo (the same expression).
+            let w = if me < ot { lo } else { 1.0 - lo };
+            (w, e[D + 1 + from_j as usize])
+        } else {
+            let k = if from_j { D + 2 } else { D };
+            (e[k], e[k + 1])
+        }
     }
 
     /// Energy diffusion per unit partner mass (paper eq. 23), antisymmetric under i ↔ j.
@@ -1326,25 +1369,26 @@ where
         let vl = self.loop_velocities(sys);
         // Pair work per unit mass product with the time-centred velocities:
         // m_i u̇_i + m_j u̇_j = m_i m_j v_ij^½·A_ij, A_ij = −(a_i + a_j); i's share is
-        // α w + β (`partition`). Cached per pair: [A_ij, α, β].
+        // α w + β (`partition`). Cached per pair: A_ij and the shares (`compatible_values`).
         macro_rules! pass {
             ($full:literal) => {
                 self.cache.compatible_sym(
                     &geo,
                     (sys.particles.len(), sys.n_real),
-                    D + 4,
+                    self.cache_stride(),
                     out,
                     |i, p, buf| {
                         let core = self.pair_core::<$full>(sys, thermo, i, p, vl);
                         self.compatible_values(i, p.j, &core, vl, buf);
                     },
                     |me, ot, e, from_j| {
-                        // Values of the visit from i: A_ij, (α, β) of i, (α, β) of j;
+                        // Values of the visit from i: A_ij, then the shares of i and j;
                         // A_ji = −A_ij bitwise.
                         let a = Vector::<D>::from_column_slice(&e[..D]);
-                        let (a, k) = if from_j { (-a, D + 2) } else { (a, D) };
+                        let a = if from_j { -a } else { a };
                         let work = (v_half[me] - v_half[ot]).dot(&a);
-                        mass[ot] * (e[k] * work + e[k + 1])
+                        let (w, beta) = self.share(me, ot, e, from_j);
+                        mass[ot] * (w * work + beta)
                     },
                 )
             };
@@ -1545,6 +1589,46 @@ mod tests {
             ("fsisph-hllc", FsisphConfig::hllc()),
         ] {
             check_against_gather(name, |chunk, cache| run(&b, &config, chunk, cache));
+        }
+    }
+
+    /// The compatible pass's shares read back from the cache layout are, bit for bit, the
+    /// ones `partition` gives each side, for both partitions, both index orders, the guarded
+    /// f_ij branch and its defect-split fallback (Σe ≈ 0), and random works: the cache keeps
+    /// one weight per pair under the defect split and must lose nothing by it.
+    #[test]
+    fn cached_shares_are_the_partitions_own() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        for config in [FsisphConfig::paper(), FsisphConfig::hllc()] {
+            let f = Fsisph::<2, _, _>::new(KernelKind::WendlandC4, viscosity(), config).unwrap();
+            for k in 0..2000 {
+                let (i, j) = if k % 2 == 0 { (3, 7) } else { (7, 3) };
+                let e_i = next() * 10f64.powi((k % 7) - 3);
+                // Every fifth pair nearly cancels (the f_ij guard falls back to the split).
+                let e_j = if k % 5 == 0 {
+                    -e_i * (1.0 + 1e-15 * next())
+                } else {
+                    next()
+                };
+                let d = next() * 0.1;
+                let [w_i, b_i, w_j, b_j] = f.partition(i, j, e_i, e_j, d);
+                let mut buf = vec![0.0; 2]; // stands for A_ij (D = 2)
+                f.pack_shares(i, j, e_i, e_j, d, &mut buf);
+                assert_eq!(buf.len(), f.cache_stride());
+                let (wi, bi) = f.share(i, j, &buf, false);
+                let (wj, bj) = f.share(j, i, &buf, true);
+                assert_eq!(
+                    [wi.to_bits(), bi.to_bits(), wj.to_bits(), bj.to_bits()],
+                    [w_i.to_bits(), b_i.to_bits(), w_j.to_bits(), b_j.to_bits()],
+                    "pair ({i}, {j}), e = ({e_i}, {e_j}), d = {d}"
+                );
+            }
         }
     }
 
