@@ -134,7 +134,8 @@ where
     /// passed as an array: a simulation keeps no array of radii. The radii are the bits of
     /// `scale * h[i]`, and the table is the one `update` gives for an array of them. The
     /// reference the next check compares against is `h` itself, so switching between `update`
-    /// and `update_scaled` (or changing `scale`) forces a rebuild.
+    /// and `update_scaled` (or changing `scale`) forces a rebuild. The build's radii R + s are
+    /// written into the reference buffer, so a rebuild allocates no array of them either.
     ///
     /// ```
     /// use sph_core::Vector;
@@ -199,11 +200,15 @@ where
         {
             return Ok(false);
         }
-        // The search radii R + s exist only during the build.
-        let grown: Vec<f64> = base.iter().map(|b| scale * b + self.skin).collect();
+        // The search radii R + s go into the reference buffer, which the new reference
+        // replaces right after the build: no second array. Until then there is no valid
+        // reference (a failed build leaves the list to be rebuilt).
+        self.ref_domain = None;
+        self.ref_base.clear();
+        self.ref_base
+            .extend(base.iter().map(|b| scale * b + self.skin));
         self.search
-            .build_into(pos, &grown, domain, &mut self.list)?;
-        drop(grown);
+            .build_into(pos, &self.ref_base, domain, &mut self.list)?;
         self.ref_pos.clear();
         self.ref_pos.extend_from_slice(pos);
         self.ref_base.clear();
