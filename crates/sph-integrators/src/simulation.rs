@@ -680,7 +680,9 @@ where
         &self.domain
     }
 
-    /// Derivatives of the last evaluation.
+    /// Derivatives of the last accepted evaluation. Under RK2, after a rejected step their
+    /// `dudt` holds scratch: that raw du/dt only weights its own step's compatible pass, and
+    /// its buffer is reused for the next step's compatible du/dt (nothing reads it later).
     pub fn derivatives(&self) -> &Derivatives<D> {
         &self.state.derivs
     }
