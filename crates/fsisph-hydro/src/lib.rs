@@ -36,6 +36,7 @@ mod engine;
 mod error;
 mod formulation;
 pub mod fsisph;
+mod lagged;
 mod material;
 mod psph;
 mod smoothing;

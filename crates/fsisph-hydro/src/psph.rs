@@ -15,8 +15,9 @@ use crate::engine::{Pair, PairCache, PairGeometry, pair_sums, pow_d};
 use crate::error::HydroError;
 use crate::formulation::{Derivatives, DtVote, Formulation, HydroSystem, Thermo, owen_weight};
 use crate::fsisph::kinematics::{
-    KinAcc, finish_kinematics, lag_promote, restore_tensors, save_tensors, summation_density,
+    KinAcc, finish_kinematics, restore_tensors, save_tensors, summation_density,
 };
+use crate::lagged::{Lagged, Undone};
 use crate::smoothing::{IdealH, SmoothingConfig};
 use crate::sph::{DensitySum, dt_vote_all};
 use crate::viscosity::{ArtificialViscosity, ViscosityPair, balsara_factors};
@@ -80,9 +81,9 @@ pub struct Psph<const D: usize, K, Q> {
     /// (each pair is visited from both ends, in the force loop and the compatible pass).
     inv_p_bar: Vec<f64>,
     inv_mu: Vec<f64>,
-    grad_v_lag: Vec<Tensor<D>>,
-    grad_v_next: Vec<Tensor<D>>,
-    balsara: Vec<f64>,
+    /// The viscosity's lagged velocity gradient and Balsara factors (spec §2.2), with the
+    /// undo buffers that spare the integrator a state copy per step ([`Lagged`]).
+    lagged: Lagged<D>,
     /// The evaluation's Δ_ij per pair ([`PsphConfig::pair_cache`]).
     cache: PairCache,
     /// 1/h per particle for the pair loops (scratch, not state).
@@ -120,9 +121,7 @@ where
             corr: Vec::new(),
             inv_p_bar: Vec::new(),
             inv_mu: Vec::new(),
-            grad_v_lag: Vec::new(),
-            grad_v_next: Vec::new(),
-            balsara: Vec::new(),
+            lagged: Lagged::default(),
             cache: PairCache::default(),
             inv_h: Vec::new(),
         }
@@ -213,10 +212,10 @@ where
             rho_j: rho[j],
             c_i: thermo.sound_speed[i],
             c_j: thermo.sound_speed[j],
-            balsara_i: self.balsara[i],
-            balsara_j: self.balsara[j],
-            grad_v_i: &self.grad_v_lag[i],
-            grad_v_j: &self.grad_v_lag[j],
+            balsara_i: self.lagged.balsara[i],
+            balsara_j: self.lagged.balsara[j],
+            grad_v_i: &self.lagged.lag[i],
+            grad_v_j: &self.lagged.lag[j],
         });
         let g = self.gm1[mat[i].index()] * self.gm1[mat[j].index()] * (u[i] * u[j]);
         // f_ij = 1 − F_i/(m_j u_j); u_j = 0 (cold gas) contributes no pressure, so f is 1
@@ -245,13 +244,17 @@ where
     /// Promote the last evaluation's velocity gradient to the viscosity's copy (spec §2.2) and
     /// compute the Balsara factors from it.
     fn promote_velocity_gradient(&mut self, sys: &HydroSystem<'_, D>, thermo: &Thermo) {
-        lag_promote(sys, &mut self.grad_v_lag, &mut self.grad_v_next);
+        self.lagged.promote(sys.n_real);
+        self.lagged
+            .lag
+            .resize(sys.particles.len(), Tensor::<D>::zeros());
+        sys.ghosts.copy_tensor(sys.n_real, &mut self.lagged.lag);
         balsara_factors(
             &self.viscosity,
-            &self.grad_v_lag,
+            &self.lagged.lag,
             &thermo.sound_speed,
             sys.particles.h(),
-            &mut self.balsara,
+            &mut self.lagged.balsara,
         );
     }
 }
@@ -309,15 +312,13 @@ where
     }
 
     fn memory_bytes(&self) -> usize {
-        let t = std::mem::size_of::<Tensor<D>>();
         8 * (self.gm1.capacity()
             + self.p_bar.capacity()
             + self.inv_p_bar.capacity()
             + self.inv_mu.capacity()
             + self.corr.capacity()
-            + self.balsara.capacity()
             + self.inv_h.capacity())
-            + t * (self.grad_v_lag.capacity() + self.grad_v_next.capacity())
+            + self.lagged.bytes()
             + self.cache.bytes()
     }
 
@@ -433,10 +434,10 @@ where
         // compatible pass, however often the integrator refreshes these fields) sees exactly
         // what the last evaluation used — which a bitwise restart needs.
         let _ = h;
-        self.grad_v_lag.resize(n, Tensor::<D>::zeros());
-        sys.ghosts.copy_tensor(n_real, &mut self.grad_v_lag);
-        self.balsara.resize(n, 1.0);
-        sys.ghosts.copy_scalar(n_real, &mut self.balsara);
+        self.lagged.lag.resize(n, Tensor::<D>::zeros());
+        sys.ghosts.copy_tensor(n_real, &mut self.lagged.lag);
+        self.lagged.balsara.resize(n, 1.0);
+        sys.ghosts.copy_scalar(n_real, &mut self.lagged.balsara);
         Ok(())
     }
 
@@ -508,7 +509,7 @@ where
         }
         let rho = sys.particles.rho();
         // Straight into the copy the next evaluation reads (emptied by the promotion).
-        let mut grad_v = std::mem::take(&mut self.grad_v_next);
+        let mut grad_v = std::mem::take(&mut self.lagged.next);
         grad_v.clear();
         grad_v.resize(n_real, Tensor::<D>::zeros());
         finish_kinematics(
@@ -521,7 +522,7 @@ where
             &mut grad_v,
             out,
         );
-        self.grad_v_next = grad_v;
+        self.lagged.next = grad_v;
         crate::fsisph::kinematics::check_derivatives(sys, out)
     }
 
@@ -558,19 +559,18 @@ where
         // evaluation and read by the compatible passes after it.
         out.clear();
         out.reserve_exact(
-            4 + (self.grad_v_lag.len() + self.grad_v_next.len()) * D * D + self.balsara.len(),
+            4 + (self.lagged.lag.len() + self.lagged.next.len()) * D * D
+                + self.lagged.balsara.len(),
         );
-        save_tensors(out, &[&self.grad_v_lag, &self.grad_v_next]);
-        out.push(self.balsara.len() as f64);
-        out.extend_from_slice(&self.balsara);
+        save_tensors(out, &[&self.lagged.lag, &self.lagged.next]);
+        out.push(self.lagged.balsara.len() as f64);
+        out.extend_from_slice(&self.lagged.balsara);
     }
 
     fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError> {
         self.cache.clear();
-        self.balsara.clear();
+        self.lagged.clear();
         if data.is_empty() {
-            self.grad_v_lag.clear();
-            self.grad_v_next.clear();
             return Ok(());
         }
         let bad = || HydroError::OutOfRange {
@@ -593,14 +593,37 @@ where
             return Err(bad());
         }
         let mut v = restore_tensors::<D>(&data[..tensor_len], 2)?;
-        self.grad_v_next = v.pop().unwrap_or_default();
-        self.grad_v_lag = v.pop().unwrap_or_default();
-        self.balsara.extend_from_slice(&data[tensor_len + 1..]);
+        self.lagged.next = v.pop().unwrap_or_default();
+        self.lagged.lag = v.pop().unwrap_or_default();
+        self.lagged
+            .balsara
+            .extend_from_slice(&data[tensor_len + 1..]);
         Ok(())
     }
 
+    /// Arms the undo record instead of copying the state: the step's evaluation keeps what
+    /// it retires ([`Lagged`]), so `saved` stays empty.
+    fn begin_step(&mut self, saved: &mut Vec<f64>) {
+        saved.clear();
+        self.lagged.begin_step();
+    }
+
+    fn undo_step(&mut self, saved: &[f64]) -> Result<(), HydroError> {
+        match self
+            .lagged
+            .undo("PSPH undoes one evaluation per step and this step made two")?
+        {
+            // `begin_step` was not called: `saved` is a full copy.
+            Undone::RestoreSaved => self.restore_state(saved),
+            Undone::Done => {
+                self.cache.clear();
+                Ok(())
+            }
+        }
+    }
+
     fn velocity_gradient(&self) -> &[Tensor<D>] {
-        &self.grad_v_next
+        &self.lagged.next
     }
 
     fn dt_vote(

@@ -6,6 +6,7 @@
 use crate::engine::{PairGeometry, kernel_side, pair_sums, par_fill, pow_d};
 use crate::error::HydroError;
 use crate::formulation::{Derivatives, DtVote, Formulation, HydroSystem, Thermo, owen_weight};
+use crate::lagged::{Lagged, Undone};
 use crate::material::evaluate_eos;
 use crate::smoothing::{IdealH, SmoothingConfig};
 use crate::viscosity::{ArtificialViscosity, ViscosityPair, ViscousTerms, balsara_factors};
@@ -88,23 +89,10 @@ pub struct ClassicSph<const D: usize, K, Q> {
     ideal_h: IdealH,
     /// Grad-h factors Ω (real and ghost particles).
     omega: Vec<f64>,
-    /// Velocity gradient used by the viscosity (Balsara, limiter): the previous evaluation's,
-    /// copied at the next state update (spec §2.2), so that `compatible_dudt` sees exactly
-    /// what `evaluate` saw.
-    grad_v_lag: Vec<Tensor<D>>,
-    grad_v_next: Vec<Tensor<D>>,
-    /// Balsara factors from `grad_v_lag`.
-    balsara: Vec<f64>,
-    /// The buffers the first evaluation of a step retires (the older lagged gradient and its
-    /// Balsara factors), kept until the next step begins so that a failed step is undone by
-    /// swapping them back instead of by a copy of the whole state per step ([`Undo`]).
-    grad_v_spare: Vec<Tensor<D>>,
-    balsara_spare: Vec<f64>,
-    /// What [`Formulation::undo_step`] has to do.
-    undo: Undo,
-    /// A copy of the state for the rare step whose evaluation cannot rotate the buffers
-    /// (the first after a restore or a particle change); empty otherwise.
-    undo_copy: Vec<f64>,
+    /// The viscosity's lagged velocity gradient and Balsara factors (spec §2.2: the previous
+    /// evaluation's gradient, promoted at the start of `evaluate`, so that `compatible_dudt`
+    /// sees exactly what `evaluate` saw) with their undo buffers ([`Lagged`]).
+    lagged: Lagged<D>,
     /// Per-particle factors of the current pass (real and ghost): 1/h and P/(Ω ρ²).
     scratch: Fields,
     /// True while `scratch` holds the factors of the last evaluation (cleared by every state
@@ -116,23 +104,6 @@ pub struct ClassicSph<const D: usize, K, Q> {
     /// Real particles per chunk of the symmetric force and compatible passes
     /// ([`crate::engine::SYM_CHUNK`]; smaller in tests, to put many pairs across chunks).
     chunk: usize,
-}
-
-/// The undo record of the step in progress (see [`Formulation::begin_step`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-enum Undo {
-    /// No step in progress: `undo_step` restores the integrator's copy.
-    #[default]
-    Off,
-    /// A step began and nothing has been evaluated yet.
-    Armed,
-    /// The step's evaluation rotated (lag, next, spare) → (next, spare, lag) and swapped the
-    /// Balsara buffers; `n_next` is the length the promoted copy had.
-    Rotated { n_next: usize },
-    /// The step's evaluation could not rotate and saved a copy in `undo_copy` instead.
-    Copied,
-    /// A second evaluation in the same step overwrote what the first one kept.
-    Lost,
 }
 
 /// Per-particle factors the pair loops read, computed once per pass instead of once per pair:
@@ -303,13 +274,7 @@ where
             config,
             ideal_h,
             omega: Vec::new(),
-            grad_v_lag: Vec::new(),
-            grad_v_next: Vec::new(),
-            balsara: Vec::new(),
-            grad_v_spare: Vec::new(),
-            balsara_spare: Vec::new(),
-            undo: Undo::Off,
-            undo_copy: Vec::new(),
+            lagged: Lagged::default(),
             scratch: Fields::default(),
             scratch_is_eval: false,
             cache: PairCache::default(),
@@ -338,16 +303,8 @@ where
     /// and next velocity gradients, the Balsara factors, the per-pass factors and the pair
     /// cache of the compatible-energy pass.
     pub fn memory_bytes(&self) -> usize {
-        let t = std::mem::size_of::<Tensor<D>>();
-        8 * (self.omega.capacity()
-            + self.balsara.capacity()
-            + self.balsara_spare.capacity()
-            + self.undo_copy.capacity()
-            + self.scratch.inv_h.capacity()
-            + self.scratch.p_coef.capacity())
-            + t * (self.grad_v_lag.capacity()
-                + self.grad_v_next.capacity()
-                + self.grad_v_spare.capacity())
+        8 * (self.omega.capacity() + self.scratch.inv_h.capacity() + self.scratch.p_coef.capacity())
+            + self.lagged.bytes()
             + self.cache.bytes()
     }
 
@@ -436,8 +393,8 @@ where
             rho: part.rho(),
             c: &thermo.sound_speed,
             p_coef: &fields.p_coef,
-            balsara: &self.balsara,
-            grad_v: &self.grad_v_lag,
+            balsara: &self.lagged.balsara,
+            grad_v: &self.lagged.lag,
         }
     }
 
@@ -448,38 +405,15 @@ where
     /// integrator refreshes the derived fields in between.
     fn promote_velocity_gradient(&mut self, sys: &HydroSystem<'_, D>, thermo: &Thermo) {
         let n = sys.particles.len();
-        let promote = self.grad_v_next.len() == sys.n_real;
-        let mut rotated = false;
-        match self.undo {
-            Undo::Armed if promote => {
-                // (lag, next, spare) → (next, spare, lag): the retired lag and Balsara
-                // factors stay in the spares, where `undo_step` finds them.
-                std::mem::swap(&mut self.grad_v_spare, &mut self.grad_v_lag);
-                std::mem::swap(&mut self.grad_v_lag, &mut self.grad_v_next);
-                std::mem::swap(&mut self.balsara_spare, &mut self.balsara);
-                self.undo = Undo::Rotated { n_next: sys.n_real };
-                rotated = true;
-            }
-            Undo::Armed => {
-                let mut copy = std::mem::take(&mut self.undo_copy);
-                self.save_state_into(&mut copy);
-                self.undo_copy = copy;
-                self.undo = Undo::Copied;
-            }
-            Undo::Rotated { .. } | Undo::Copied => self.undo = Undo::Lost,
-            Undo::Off | Undo::Lost => {}
-        }
-        if promote && !rotated {
-            std::mem::swap(&mut self.grad_v_lag, &mut self.grad_v_next);
-        }
-        self.grad_v_lag.resize(n, Tensor::<D>::zeros());
-        sys.ghosts.copy_tensor(sys.n_real, &mut self.grad_v_lag);
+        self.lagged.promote(sys.n_real);
+        self.lagged.lag.resize(n, Tensor::<D>::zeros());
+        sys.ghosts.copy_tensor(sys.n_real, &mut self.lagged.lag);
         balsara_factors(
             &self.viscosity,
-            &self.grad_v_lag,
+            &self.lagged.lag,
             &thermo.sound_speed,
             sys.particles.h(),
-            &mut self.balsara,
+            &mut self.lagged.balsara,
         );
     }
 
@@ -674,10 +608,10 @@ where
         // Keep the viscosity's lagged fields sized to the current particles, ghosts as copies
         // of their owners (idempotent: real entries are untouched), so a compatible pass that
         // runs before the next evaluation can read every particle.
-        self.grad_v_lag.resize(n, Tensor::<D>::zeros());
-        sys.ghosts.copy_tensor(sys.n_real, &mut self.grad_v_lag);
-        self.balsara.resize(n, 1.0);
-        sys.ghosts.copy_scalar(sys.n_real, &mut self.balsara);
+        self.lagged.lag.resize(n, Tensor::<D>::zeros());
+        sys.ghosts.copy_tensor(sys.n_real, &mut self.lagged.lag);
+        self.lagged.balsara.resize(n, 1.0);
+        sys.ghosts.copy_scalar(sys.n_real, &mut self.lagged.balsara);
         Ok(())
     }
 
@@ -739,7 +673,7 @@ where
             &mut no_pairs
         };
         // The velocity gradient goes straight into the copy the next evaluation promotes.
-        let mut grad_v = std::mem::take(&mut self.grad_v_next);
+        let mut grad_v = std::mem::take(&mut self.lagged.next);
         grad_v.clear();
         grad_v.resize(n_real, Tensor::<D>::zeros());
         let this = &*self;
@@ -848,7 +782,7 @@ where
         self.cache = cache;
         self.scratch = scratch;
         self.scratch_is_eval = true;
-        self.grad_v_next = grad_v;
+        self.lagged.next = grad_v;
         crate::material::check_finite(part, sys.materials, "du/dt", &out.dudt)?;
         if let Some(i) = out
             .dvdt
@@ -940,32 +874,34 @@ where
         self.cache.clear();
         self.scratch_is_eval = false;
         // Between steps: nothing to undo, and the spares no longer match the particles.
-        self.undo = Undo::Off;
+        self.lagged.disarm();
         // The last evaluation's gradient (per real particle) becomes the viscosity's copy at
         // the next evaluation: keep the survivors' entries, zero for new particles.
-        if self.grad_v_next.len() == keep.len() {
+        if self.lagged.next.len() == keep.len() {
             let mut k = keep.iter();
-            self.grad_v_next.retain(|_| *k.next().unwrap_or(&true));
-            self.grad_v_next
+            self.lagged.next.retain(|_| *k.next().unwrap_or(&true));
+            self.lagged
+                .next
                 .extend(std::iter::repeat_n(Tensor::<D>::zeros(), added));
         } else {
-            self.grad_v_next.clear();
+            self.lagged.next.clear();
         }
         // The current copy and the Balsara factors are rebuilt from it at the next evaluation;
         // until then (a leapfrog kick's compatible pass) the survivors keep theirs.
         let n_old = keep.len();
-        if self.grad_v_lag.len() >= n_old {
-            self.grad_v_lag.truncate(n_old);
+        if self.lagged.lag.len() >= n_old {
+            self.lagged.lag.truncate(n_old);
             let mut k = keep.iter();
-            self.grad_v_lag.retain(|_| *k.next().unwrap_or(&true));
-            self.grad_v_lag
+            self.lagged.lag.retain(|_| *k.next().unwrap_or(&true));
+            self.lagged
+                .lag
                 .extend(std::iter::repeat_n(Tensor::<D>::zeros(), added));
         }
-        if self.balsara.len() >= n_old {
-            self.balsara.truncate(n_old);
+        if self.lagged.balsara.len() >= n_old {
+            self.lagged.balsara.truncate(n_old);
             let mut k = keep.iter();
-            self.balsara.retain(|_| *k.next().unwrap_or(&true));
-            self.balsara.extend(std::iter::repeat_n(1.0, added));
+            self.lagged.balsara.retain(|_| *k.next().unwrap_or(&true));
+            self.lagged.balsara.extend(std::iter::repeat_n(1.0, added));
         }
     }
 
@@ -974,98 +910,38 @@ where
         // (tensors column-major). These are the fields the compatible passes after the last
         // evaluation read and that cannot be recomputed from the particles. (The pair cache
         // can: a restored run recomputes it, bitwise.)
-        out.clear();
-        out.reserve_exact(
-            3 + (self.grad_v_lag.len() + self.grad_v_next.len()) * D * D + self.balsara.len(),
-        );
-        out.extend_from_slice(&[
-            self.grad_v_lag.len() as f64,
-            self.grad_v_next.len() as f64,
-            self.balsara.len() as f64,
-        ]);
-        for t in self.grad_v_lag.iter().chain(&self.grad_v_next) {
-            out.extend_from_slice(t.as_slice());
-        }
-        out.extend_from_slice(&self.balsara);
+        self.lagged.save_into(out);
     }
 
     fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError> {
-        self.cache.clear();
-        self.scratch_is_eval = false;
-        self.undo = Undo::Off;
-        self.grad_v_lag.clear();
-        self.grad_v_next.clear();
-        self.balsara.clear();
-        if data.is_empty() {
-            return Ok(());
-        }
-        let bad = || HydroError::OutOfRange {
-            key: "formulation state",
-            value: data.len() as f64,
-            allowed: "the layout written by save_state",
-        };
-        if data.len() < 3 {
-            return Err(bad());
-        }
-        let (n_lag, n_next, n_bal) = (data[0] as usize, data[1] as usize, data[2] as usize);
-        let dd = D * D;
-        if data.len() != 3 + (n_lag + n_next) * dd + n_bal {
-            return Err(bad());
-        }
-        let (tensors, bal) = data[3..].split_at((n_lag + n_next) * dd);
-        let mut chunks = tensors.chunks_exact(dd).map(Tensor::<D>::from_column_slice);
-        self.grad_v_lag.extend(chunks.by_ref().take(n_lag));
-        self.grad_v_next.extend(chunks);
-        self.balsara.extend_from_slice(bal);
-        Ok(())
+        self.drop_evaluation();
+        self.lagged.restore_from(data)
     }
 
     /// Arms the undo record instead of copying the state: the step's evaluation keeps what
-    /// it retires ([`Undo`]), so `saved` stays empty (72 B per particle less in 2-D than the
+    /// it retires ([`Lagged`]), so `saved` stays empty (72 B per particle less in 2-D than the
     /// integrator's copy, 40 B of spares more here).
     fn begin_step(&mut self, saved: &mut Vec<f64>) {
         saved.clear();
-        if self.undo_copy.capacity() > 0 {
-            // A copy from an earlier step is not needed any more; give its memory back.
-            self.undo_copy = Vec::new();
-        }
-        self.undo = Undo::Armed;
+        self.lagged.begin_step();
     }
 
     fn undo_step(&mut self, saved: &[f64]) -> Result<(), HydroError> {
-        match std::mem::replace(&mut self.undo, Undo::Off) {
+        match self
+            .lagged
+            .undo("classic SPH undoes one evaluation per step and this step made two")?
+        {
             // `begin_step` was not called: `saved` is a full copy.
-            Undo::Off => self.restore_state(saved),
-            // Nothing evaluated: the lagged fields are as they were (the state updates only
-            // resized them and mirrored real entries onto the ghosts).
-            Undo::Armed => {
+            Undone::RestoreSaved => self.restore_state(saved),
+            Undone::Done => {
                 self.drop_evaluation();
                 Ok(())
             }
-            Undo::Rotated { n_next } => {
-                // (next, spare, lag) → (lag, next, spare); the promoted copy loses the ghost
-                // entries the evaluation appended (its real entries were only read).
-                std::mem::swap(&mut self.grad_v_next, &mut self.grad_v_lag);
-                self.grad_v_next.truncate(n_next);
-                std::mem::swap(&mut self.grad_v_lag, &mut self.grad_v_spare);
-                std::mem::swap(&mut self.balsara, &mut self.balsara_spare);
-                self.drop_evaluation();
-                Ok(())
-            }
-            Undo::Copied => {
-                let copy = std::mem::take(&mut self.undo_copy);
-                let r = self.restore_state(&copy);
-                self.undo_copy = copy;
-                r
-            }
-            Undo::Lost => Err(HydroError::Undo {
-                reason: "classic SPH undoes one evaluation per step and this step made two",
-            }),
         }
     }
 
     fn velocity_gradient(&self) -> &[Tensor<D>] {
-        &self.grad_v_next
+        &self.lagged.next
     }
 
     fn dt_vote(

@@ -2,7 +2,7 @@
 
 use fsisph_hydro::{
     ClassicSph, Derivatives, DtVote, Formulation, HydroError, HydroSystem, LimitedMonaghanGingold,
-    Material, Materials, MonaghanGingold, SphConfig, Thermo,
+    Material, Materials, MonaghanGingold, Psph, PsphConfig, SphConfig, Thermo,
 };
 use sph_analysis::norms::mean_norms;
 use sph_analysis::riemann::{GasState, solve};
@@ -27,16 +27,33 @@ fn sod_sim(n_left: usize, kind: IntegratorKind) -> SodSim {
         kind,
         ..Default::default()
     };
-    sod_sim_with(n_left, icfg, false, |f| f)
+    sod_sim_with(n_left, icfg, false, sph)
+}
+
+/// Classic SPH with the viscosity `q` and `n_per_h`.
+fn sph(
+    q: LimitedMonaghanGingold,
+    n_per_h: f64,
+) -> ClassicSph<1, WendlandC4, LimitedMonaghanGingold> {
+    let mut cfg = SphConfig::default();
+    cfg.smoothing.n_per_h = n_per_h;
+    ClassicSph::new(WendlandC4, q, cfg)
+}
+
+/// PSPH with the viscosity `q` and `n_per_h`.
+fn psph(q: LimitedMonaghanGingold, n_per_h: f64) -> Psph<1, WendlandC4, LimitedMonaghanGingold> {
+    let mut cfg = PsphConfig::default();
+    cfg.smoothing.n_per_h = n_per_h;
+    Psph::new(WendlandC4, q, cfg)
 }
 
 /// The Sod set-up with integrator settings `icfg`, the Balsara switch on or off, and the
-/// classic-SPH formulation passed through `wrap`.
+/// formulation `make(viscosity, n_per_h)`.
 fn sod_sim_with<F: Formulation<1>>(
     n_left: usize,
     icfg: IntegratorConfig,
     balsara: bool,
-    wrap: impl FnOnce(ClassicSph<1, WendlandC4, LimitedMonaghanGingold>) -> F,
+    make: impl FnOnce(LimitedMonaghanGingold, f64) -> F,
 ) -> Simulation<1, F, CellList> {
     let gamma = 1.4;
     let mut materials = Materials::new();
@@ -74,8 +91,6 @@ fn sod_sim_with<F: Formulation<1>>(
             material: MaterialId(0),
         });
     }
-    let mut cfg = SphConfig::default();
-    cfg.smoothing.n_per_h = n_per_h;
     let q = LimitedMonaghanGingold::new(
         MonaghanGingold {
             c_l: 1.0,
@@ -85,9 +100,9 @@ fn sod_sim_with<F: Formulation<1>>(
         },
         n_per_h,
     );
-    let sph = wrap(ClassicSph::new(WendlandC4, q, cfg));
+    let f = make(q, n_per_h);
     let mut sim =
-        Simulation::new(p, materials, Domain::open(), sph, CellList::default(), icfg).unwrap();
+        Simulation::new(p, materials, Domain::open(), f, CellList::default(), icfg).unwrap();
     sim.add_wall(ReflectingWall {
         axis: 0,
         position: 0.0,
@@ -271,6 +286,20 @@ impl<F: Formulation<1>> Formulation<1> for UndoByCopy<F> {
 /// from a copy; and they do retry (the comparison would be empty otherwise).
 #[test]
 fn rejected_steps_undo_classic_sph_exactly_as_a_copy_would() {
+    rejected_steps_undo_as_a_copy_would(sph, |q, n| UndoByCopy(sph(q, n)));
+}
+
+/// The same for PSPH, which shares classic SPH's lagged fields and their undo
+/// (`fsisph_hydro::lagged`).
+#[test]
+fn rejected_steps_undo_psph_exactly_as_a_copy_would() {
+    rejected_steps_undo_as_a_copy_would(psph, |q, n| UndoByCopy(psph(q, n)));
+}
+
+fn rejected_steps_undo_as_a_copy_would<F: Formulation<1>, G: Formulation<1>>(
+    make: impl Fn(LimitedMonaghanGingold, f64) -> F,
+    by_copy: impl Fn(LimitedMonaghanGingold, f64) -> G,
+) {
     for kind in [IntegratorKind::Rk2, IntegratorKind::LeapfrogKdk] {
         let icfg = IntegratorConfig {
             kind,
@@ -279,8 +308,8 @@ fn rejected_steps_undo_classic_sph_exactly_as_a_copy_would() {
             ..Default::default()
         };
         // The Balsara switch on, so that its factors are part of what is undone.
-        let mut swap = sod_sim_with(100, icfg, true, |f| f);
-        let mut copy = sod_sim_with(100, icfg, true, UndoByCopy);
+        let mut swap = sod_sim_with(100, icfg, true, &make);
+        let mut copy = sod_sim_with(100, icfg, true, &by_copy);
         let t_end = 0.05;
         while swap.time() < t_end {
             swap.step(t_end).unwrap();
