@@ -84,3 +84,15 @@ pub enum HydroError {
     #[error(transparent)]
     Core(#[from] sph_core::CoreError),
 }
+
+impl HydroError {
+    /// A saved formulation state of `len` numbers that does not have the layout its
+    /// `save_state_into` writes (a corrupt or foreign checkpoint).
+    pub(crate) fn bad_state(len: usize) -> Self {
+        Self::OutOfRange {
+            key: "formulation state",
+            value: len as f64,
+            allowed: "the layout written by save_state",
+        }
+    }
+}

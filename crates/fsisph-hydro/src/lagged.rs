@@ -171,11 +171,7 @@ where
         if data.is_empty() {
             return Ok(());
         }
-        let bad = || HydroError::OutOfRange {
-            key: "formulation state",
-            value: data.len() as f64,
-            allowed: "the layout written by save_state",
-        };
+        let bad = || HydroError::bad_state(data.len());
         if data.len() < 3 {
             return Err(bad());
         }

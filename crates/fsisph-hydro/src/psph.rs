@@ -573,11 +573,7 @@ where
         if data.is_empty() {
             return Ok(());
         }
-        let bad = || HydroError::OutOfRange {
-            key: "formulation state",
-            value: data.len() as f64,
-            allowed: "the layout written by save_state",
-        };
+        let bad = || HydroError::bad_state(data.len());
         // Split off the trailing [n_balsara, balsara...] block.
         let dd = (D * D) as f64;
         let tensor_len = if data.len() >= 3 {

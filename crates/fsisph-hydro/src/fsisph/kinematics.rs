@@ -232,11 +232,7 @@ pub(crate) fn restore_tensors<const D: usize>(
     if data.is_empty() {
         return Ok(vec![Vec::new(); k]);
     }
-    let bad = || HydroError::OutOfRange {
-        key: "formulation state",
-        value: data.len() as f64,
-        allowed: "the layout written by save_state",
-    };
+    let bad = || HydroError::bad_state(data.len());
     if data[0] as usize != k || data.len() < 1 + k {
         return Err(bad());
     }
