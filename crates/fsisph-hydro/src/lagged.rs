@@ -11,6 +11,8 @@
 //! [`Formulation::begin_step`]: crate::Formulation::begin_step
 
 use crate::HydroError;
+use crate::formulation::HydroSystem;
+use crate::viscosity::{ArtificialViscosity, balsara_factors};
 use sph_core::{Dim, Dimension, Tensor};
 
 /// The undo record of the step in progress.
@@ -91,10 +93,40 @@ where
     }
 
     /// At the start of an evaluation: `next` becomes `lag` when it holds the last
-    /// evaluation's gradient of the `n_real` real particles (rotating the buffers when a step
-    /// is armed). The caller then sizes `lag` to all particles, mirrors the ghosts and
-    /// recomputes `balsara` from it.
-    pub(crate) fn promote(&mut self, n_real: usize) {
+    /// evaluation's gradient of the real particles (rotating the buffers when a step is
+    /// armed); `lag` is then sized to all particles with the ghosts mirrored, and the Balsara
+    /// factors are recomputed from it (sound speeds `c`).
+    pub(crate) fn promote<Q: ArtificialViscosity<D>>(
+        &mut self,
+        sys: &HydroSystem<'_, D>,
+        viscosity: &Q,
+        c: &[f64],
+    ) {
+        self.swap_in(sys.n_real);
+        self.lag.resize(sys.particles.len(), Tensor::<D>::zeros());
+        sys.ghosts.copy_tensor(sys.n_real, &mut self.lag);
+        balsara_factors(
+            viscosity,
+            &self.lag,
+            c,
+            sys.particles.h(),
+            &mut self.balsara,
+        );
+    }
+
+    /// Size `lag` and `balsara` to the current particles, ghosts as copies of their owners
+    /// (idempotent: real entries are untouched), so that a compatible pass before the next
+    /// evaluation can read every particle.
+    pub(crate) fn fit(&mut self, sys: &HydroSystem<'_, D>) {
+        let n = sys.particles.len();
+        self.lag.resize(n, Tensor::<D>::zeros());
+        sys.ghosts.copy_tensor(sys.n_real, &mut self.lag);
+        self.balsara.resize(n, 1.0);
+        sys.ghosts.copy_scalar(sys.n_real, &mut self.balsara);
+    }
+
+    /// The buffer part of [`Lagged::promote`].
+    fn swap_in(&mut self, n_real: usize) {
         let promote = self.next.len() == n_real;
         let mut rotated = false;
         match self.undo {

@@ -20,7 +20,7 @@ use crate::fsisph::kinematics::{
 use crate::lagged::{Lagged, Undone};
 use crate::smoothing::{IdealH, SmoothingConfig};
 use crate::sph::{DensitySum, dt_vote_all};
-use crate::viscosity::{ArtificialViscosity, ViscosityPair, balsara_factors};
+use crate::viscosity::{ArtificialViscosity, ViscosityPair};
 use rayon::prelude::*;
 use sph_core::{Dim, Dimension, Tensor, Vector};
 use sph_kernels::Kernel;
@@ -244,18 +244,8 @@ where
     /// Promote the last evaluation's velocity gradient to the viscosity's copy (spec §2.2) and
     /// compute the Balsara factors from it.
     fn promote_velocity_gradient(&mut self, sys: &HydroSystem<'_, D>, thermo: &Thermo) {
-        self.lagged.promote(sys.n_real);
         self.lagged
-            .lag
-            .resize(sys.particles.len(), Tensor::<D>::zeros());
-        sys.ghosts.copy_tensor(sys.n_real, &mut self.lagged.lag);
-        balsara_factors(
-            &self.viscosity,
-            &self.lagged.lag,
-            &thermo.sound_speed,
-            sys.particles.h(),
-            &mut self.lagged.balsara,
-        );
+            .promote(sys, &self.viscosity, &thermo.sound_speed);
     }
 }
 
@@ -434,10 +424,7 @@ where
         // compatible pass, however often the integrator refreshes these fields) sees exactly
         // what the last evaluation used — which a bitwise restart needs.
         let _ = h;
-        self.lagged.lag.resize(n, Tensor::<D>::zeros());
-        sys.ghosts.copy_tensor(n_real, &mut self.lagged.lag);
-        self.lagged.balsara.resize(n, 1.0);
-        sys.ghosts.copy_scalar(n_real, &mut self.lagged.balsara);
+        self.lagged.fit(sys);
         Ok(())
     }
 

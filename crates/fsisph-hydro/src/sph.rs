@@ -9,7 +9,7 @@ use crate::formulation::{Derivatives, DtVote, Formulation, HydroSystem, Thermo, 
 use crate::lagged::{Lagged, Undone};
 use crate::material::evaluate_eos;
 use crate::smoothing::{IdealH, SmoothingConfig};
-use crate::viscosity::{ArtificialViscosity, ViscosityPair, ViscousTerms, balsara_factors};
+use crate::viscosity::{ArtificialViscosity, ViscosityPair, ViscousTerms};
 use rayon::prelude::*;
 use sph_core::{Dim, Dimension, Tensor, Vector};
 use sph_kernels::Kernel;
@@ -404,17 +404,8 @@ where
     /// energy passes) sees exactly the fields this evaluation used, however often the
     /// integrator refreshes the derived fields in between.
     fn promote_velocity_gradient(&mut self, sys: &HydroSystem<'_, D>, thermo: &Thermo) {
-        let n = sys.particles.len();
-        self.lagged.promote(sys.n_real);
-        self.lagged.lag.resize(n, Tensor::<D>::zeros());
-        sys.ghosts.copy_tensor(sys.n_real, &mut self.lagged.lag);
-        balsara_factors(
-            &self.viscosity,
-            &self.lagged.lag,
-            &thermo.sound_speed,
-            sys.particles.h(),
-            &mut self.lagged.balsara,
-        );
+        self.lagged
+            .promote(sys, &self.viscosity, &thermo.sound_speed);
     }
 
     /// One side's sums of a force-loop pair, seen from `me` with neighbour `ot` (r = r_me −
@@ -608,10 +599,7 @@ where
         // Keep the viscosity's lagged fields sized to the current particles, ghosts as copies
         // of their owners (idempotent: real entries are untouched), so a compatible pass that
         // runs before the next evaluation can read every particle.
-        self.lagged.lag.resize(n, Tensor::<D>::zeros());
-        sys.ghosts.copy_tensor(sys.n_real, &mut self.lagged.lag);
-        self.lagged.balsara.resize(n, 1.0);
-        sys.ghosts.copy_scalar(sys.n_real, &mut self.lagged.balsara);
+        self.lagged.fit(sys);
         Ok(())
     }
 
