@@ -187,6 +187,24 @@ impl DtVote {
     }
 }
 
+/// What a failed step's [`Formulation::undo_step`] must give back (set by the integrator at
+/// [`Formulation::begin_step`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum UndoScope {
+    /// Everything: afterwards every call behaves exactly as at `begin_step`. Leapfrog needs
+    /// it: its first kick repeats the last evaluation's compatible pass, before any new
+    /// evaluation, with the pair terms (and so the lagged viscosity fields) that evaluation
+    /// used.
+    Full,
+    /// Everything the next evaluation and the passes after it read: private fields that the
+    /// next evaluation replaces before anything reads them (the viscosity's lagged velocity
+    /// gradient and Balsara factors, promoted at its start) may be left undefined in between.
+    /// Enough for RK2, whose compatible pass follows its own evaluation within the step, and
+    /// it lets classic SPH and PSPH keep no spare copy of those fields (40 B per particle in
+    /// 2-D, 80 B in 3-D).
+    NextEvaluation,
+}
+
 /// A hydrodynamics formulation (classic SPH, PSPH, FSISPH).
 ///
 /// One time step (spec §4.1) calls, in order: [`Formulation::pre_step`] (start-of-step
@@ -276,17 +294,21 @@ pub trait Formulation<const D: usize>: Send + Sync {
     /// a fresh formulation).
     fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError>;
 
-    /// A step that may fail starts: make it undoable by [`Formulation::undo_step`]. The
-    /// default saves the whole private state into `saved` (its storage reused from step to
-    /// step). A formulation that can undo one evaluation's changes without a copy (classic
-    /// SPH keeps the buffers its evaluation retires) overrides both methods and may leave
-    /// `saved` empty. The integrators evaluate once per step.
-    fn begin_step(&mut self, saved: &mut Vec<f64>) {
+    /// A step that may fail starts: make it undoable by [`Formulation::undo_step`], to the
+    /// extent `scope` asks for. The default saves the whole private state into `saved` (its
+    /// storage reused from step to step), which serves either scope. A formulation that can
+    /// undo one evaluation's changes without a copy (classic SPH and PSPH keep the buffers
+    /// their evaluation retires, or under [`UndoScope::NextEvaluation`] nothing at all)
+    /// overrides both methods and may leave `saved` empty. The integrators evaluate once per
+    /// step.
+    fn begin_step(&mut self, saved: &mut Vec<f64>, scope: UndoScope) {
+        let _ = scope;
         self.save_state_into(saved);
     }
 
-    /// Undo everything since the last [`Formulation::begin_step`] (`saved` is what it was
-    /// given): afterwards the formulation behaves exactly as at that call.
+    /// Undo the last [`Formulation::begin_step`]'s step (`saved` is what it was given), to
+    /// the extent of its [`UndoScope`]: with `Full`, afterwards the formulation behaves
+    /// exactly as at that call; with `NextEvaluation`, exactly so from its next evaluation on.
     fn undo_step(&mut self, saved: &[f64]) -> Result<(), HydroError> {
         self.restore_state(saved)
     }
@@ -386,8 +408,8 @@ impl<const D: usize> Formulation<D> for Box<dyn Formulation<D>> {
     fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError> {
         (**self).restore_state(data)
     }
-    fn begin_step(&mut self, saved: &mut Vec<f64>) {
-        (**self).begin_step(saved)
+    fn begin_step(&mut self, saved: &mut Vec<f64>, scope: UndoScope) {
+        (**self).begin_step(saved, scope)
     }
     fn undo_step(&mut self, saved: &[f64]) -> Result<(), HydroError> {
         (**self).undo_step(saved)

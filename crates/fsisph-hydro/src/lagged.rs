@@ -3,15 +3,19 @@
 //! step by buffer rotation instead of a state copy per step ([`Formulation::begin_step`]).
 //!
 //! The evaluation of a step promotes `next` (the last evaluation's gradient) to `lag`. When a
-//! step is armed, the promotion rotates (lag, next, spare) → (next, spare, lag) and swaps the
-//! Balsara buffers, so the retired fields stay in the spares and [`Lagged::undo`] swaps them
-//! back; only the first evaluation after a restore or a particle change (nothing to promote)
-//! copies the fields instead.
+//! step is armed with [`UndoScope::Full`], the promotion rotates (lag, next, spare) → (next,
+//! spare, lag) and swaps the Balsara buffers, so the retired fields stay in the spares and
+//! [`Lagged::undo`] swaps them back; only the first evaluation after a restore or a particle
+//! change (nothing to promote) copies the fields instead. With
+//! [`UndoScope::NextEvaluation`] (RK2) the retired lag is not kept: nothing reads `lag` or
+//! the Balsara factors between a failed step and the next evaluation, which promotes `next`
+//! again and recomputes them, so an undo only puts `next` back and empties the two (no spare
+//! buffers: 40 B per particle in 2-D, 80 B in 3-D).
 //!
 //! [`Formulation::begin_step`]: crate::Formulation::begin_step
 
 use crate::HydroError;
-use crate::formulation::HydroSystem;
+use crate::formulation::{HydroSystem, UndoScope};
 use crate::viscosity::{ArtificialViscosity, balsara_factors};
 use sph_core::{Dim, Dimension, Tensor};
 
@@ -30,6 +34,14 @@ enum Undo {
     Copied,
     /// A second evaluation in the same step overwrote what the first one kept.
     Lost,
+    /// A [`UndoScope::NextEvaluation`] step began and nothing has been evaluated yet.
+    ArmedNext,
+    /// The [`UndoScope::NextEvaluation`] step's evaluation promoted `next` (its length
+    /// `n_next`) by a swap with `lag`.
+    SwappedNext { n_next: usize },
+    /// The [`UndoScope::NextEvaluation`] step's evaluation had nothing to promote: `next` was
+    /// empty and the evaluation filled it.
+    FilledNext,
 }
 
 /// What [`Lagged::undo`] leaves to the formulation.
@@ -69,6 +81,14 @@ where
             + 8 * (self.balsara.capacity() + self.balsara_spare.capacity() + self.copy.capacity())
     }
 
+    /// [`Lagged::bytes`] less the spare buffers (none are held after `NextEvaluation` steps).
+    #[cfg(test)]
+    pub(crate) fn bytes_without_spares(&self) -> usize {
+        let t = std::mem::size_of::<Tensor<D>>();
+        t * (self.lag.capacity() + self.next.capacity())
+            + 8 * (self.balsara.capacity() + self.copy.capacity())
+    }
+
     /// Forget any step in progress (after a restore or a particle change the spares no longer
     /// match the particles).
     pub(crate) fn disarm(&mut self) {
@@ -83,13 +103,24 @@ where
         self.undo = Undo::Off;
     }
 
-    /// A step begins: the evaluation keeps what it retires.
-    pub(crate) fn begin_step(&mut self) {
+    /// A step begins: the evaluation keeps what it retires (`Full`), or only what puts
+    /// `next` back (`NextEvaluation`).
+    pub(crate) fn begin_step(&mut self, scope: UndoScope) {
         if self.copy.capacity() > 0 {
             // A copy from an earlier step is not needed any more; give its memory back.
             self.copy = Vec::new();
         }
-        self.undo = Undo::Armed;
+        self.undo = match scope {
+            UndoScope::Full => Undo::Armed,
+            UndoScope::NextEvaluation => {
+                // Spares of earlier full-scope steps are not needed by this kind.
+                if self.spare.capacity() > 0 || self.balsara_spare.capacity() > 0 {
+                    self.spare = Vec::new();
+                    self.balsara_spare = Vec::new();
+                }
+                Undo::ArmedNext
+            }
+        };
     }
 
     /// At the start of an evaluation: `next` becomes `lag` when it holds the last
@@ -145,7 +176,22 @@ where
                 self.copy = copy;
                 self.undo = Undo::Copied;
             }
-            Undo::Rotated { .. } | Undo::Copied => self.undo = Undo::Lost,
+            Undo::ArmedNext if promote => {
+                // Swapped below; the undo swaps back.
+                self.undo = Undo::SwappedNext { n_next: n_real }
+            }
+            Undo::ArmedNext if self.next.is_empty() => self.undo = Undo::FilledNext,
+            Undo::ArmedNext => {
+                // A `next` of another length than the real particles (not seen from the
+                // integrators): keep a copy, as a full-scope step does.
+                let mut copy = std::mem::take(&mut self.copy);
+                self.save_into(&mut copy);
+                self.copy = copy;
+                self.undo = Undo::Copied;
+            }
+            Undo::Rotated { .. } | Undo::Copied | Undo::SwappedNext { .. } | Undo::FilledNext => {
+                self.undo = Undo::Lost
+            }
             Undo::Off | Undo::Lost => {}
         }
         if promote && !rotated {
@@ -168,6 +214,22 @@ where
                 self.next.truncate(n_next);
                 std::mem::swap(&mut self.lag, &mut self.spare);
                 std::mem::swap(&mut self.balsara, &mut self.balsara_spare);
+                Ok(Undone::Done)
+            }
+            // Nothing reads `lag` or the Balsara factors before the next evaluation, which
+            // promotes `next` and recomputes them: `next` is put back, and the two are
+            // emptied so that nothing (a checkpoint) sees the undone evaluation's partial
+            // results (`fit` sizes them again).
+            Undo::ArmedNext => Ok(Undone::Done),
+            Undo::SwappedNext { n_next } => {
+                std::mem::swap(&mut self.next, &mut self.lag);
+                self.next.truncate(n_next);
+                self.lag.clear();
+                self.balsara.clear();
+                Ok(Undone::Done)
+            }
+            Undo::FilledNext => {
+                self.next.clear();
                 Ok(Undone::Done)
             }
             Undo::Copied => {

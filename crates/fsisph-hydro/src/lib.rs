@@ -46,7 +46,7 @@ mod viscosity;
 pub use engine::{Pair, PairGeometry, par_fill, pow_d};
 pub use error::HydroError;
 pub use formulation::{
-    Derivatives, DtVote, Formulation, GhostMap, HydroSystem, Thermo, owen_weight,
+    Derivatives, DtVote, Formulation, GhostMap, HydroSystem, Thermo, UndoScope, owen_weight,
 };
 pub use fsisph::interface::{
     AcousticHllc, ConditionKind, InterfaceCondition, InterfaceMethod, InterfacePair,

@@ -13,7 +13,9 @@
 
 use crate::engine::{Pair, PairCache, PairGeometry, pair_sums, pow_d};
 use crate::error::HydroError;
-use crate::formulation::{Derivatives, DtVote, Formulation, HydroSystem, Thermo, owen_weight};
+use crate::formulation::{
+    Derivatives, DtVote, Formulation, HydroSystem, Thermo, UndoScope, owen_weight,
+};
 use crate::fsisph::kinematics::{
     KinAcc, finish_kinematics, restore_tensors, save_tensors, summation_density,
 };
@@ -585,10 +587,11 @@ where
     }
 
     /// Arms the undo record instead of copying the state: the step's evaluation keeps what
-    /// it retires ([`Lagged`]), so `saved` stays empty.
-    fn begin_step(&mut self, saved: &mut Vec<f64>) {
+    /// it retires ([`Lagged`]; with [`UndoScope::NextEvaluation`] only what puts the last
+    /// gradient back), so `saved` stays empty.
+    fn begin_step(&mut self, saved: &mut Vec<f64>, scope: UndoScope) {
         saved.clear();
-        self.lagged.begin_step();
+        self.lagged.begin_step(scope);
     }
 
     fn undo_step(&mut self, saved: &[f64]) -> Result<(), HydroError> {

@@ -5,7 +5,9 @@
 
 use crate::engine::{PairGeometry, kernel_side, pair_sums, par_fill, pow_d};
 use crate::error::HydroError;
-use crate::formulation::{Derivatives, DtVote, Formulation, HydroSystem, Thermo, owen_weight};
+use crate::formulation::{
+    Derivatives, DtVote, Formulation, HydroSystem, Thermo, UndoScope, owen_weight,
+};
 use crate::lagged::{Lagged, Undone};
 use crate::material::evaluate_eos;
 use crate::smoothing::{IdealH, SmoothingConfig};
@@ -907,11 +909,12 @@ where
     }
 
     /// Arms the undo record instead of copying the state: the step's evaluation keeps what
-    /// it retires ([`Lagged`]), so `saved` stays empty (72 B per particle less in 2-D than the
-    /// integrator's copy, 40 B of spares more here).
-    fn begin_step(&mut self, saved: &mut Vec<f64>) {
+    /// it retires ([`Lagged`]; with [`UndoScope::NextEvaluation`] only what puts the last
+    /// gradient back), so `saved` stays empty (72 B per particle less in 2-D than the
+    /// integrator's copy; a full-scope step keeps 40 B of spares here, an RK2 step none).
+    fn begin_step(&mut self, saved: &mut Vec<f64>, scope: UndoScope) {
         saved.clear();
-        self.lagged.begin_step();
+        self.lagged.begin_step(scope);
     }
 
     fn undo_step(&mut self, saved: &[f64]) -> Result<(), HydroError> {
@@ -1107,7 +1110,7 @@ mod tests {
         moved.p.vel_mut().iter_mut().for_each(|v| *v *= -1.5);
         let sys_moved = moved.sys();
         let mut saved = vec![1.0; 3];
-        f.begin_step(&mut saved);
+        f.begin_step(&mut saved, UndoScope::Full);
         assert!(saved.is_empty(), "classic SPH keeps no copy");
         f.update_aux(&sys_moved, &mut thermo).unwrap();
         f.evaluate(&sys_moved, &thermo, &mut out).unwrap();
@@ -1125,9 +1128,63 @@ mod tests {
                 .all(|(a, b)| a.to_bits() == b.to_bits()),
             "the undone state differs from the state at the step's start"
         );
-        f.begin_step(&mut saved);
+        f.begin_step(&mut saved, UndoScope::Full);
         f.evaluate(&sys, &thermo, &mut out).unwrap();
         f.evaluate(&sys, &thermo, &mut out).unwrap();
         assert!(matches!(f.undo_step(&saved), Err(HydroError::Undo { .. })));
+    }
+
+    /// Under `UndoScope::NextEvaluation` (RK2) an undone step keeps no spare buffers and
+    /// leaves the next evaluation exactly as if the step had not been tried: the same
+    /// derivatives and the same lagged gradient afterwards, bit for bit, as a formulation that
+    /// never saw it (also when the undone evaluation had nothing to promote, the first one).
+    #[test]
+    fn a_next_evaluation_undo_gives_the_next_evaluation_its_bits() {
+        let b = Built::new();
+        let sys = b.sys();
+        let mut moved = Built::new();
+        moved.p.vel_mut().iter_mut().for_each(|v| *v *= -1.5);
+        let sys_moved = moved.sys();
+        let config = SphConfig::default();
+        let make = || ClassicSph::new(KernelKind::WendlandC4, viscosity(), config);
+        // One evaluation on `sys` (or none), then `sys` again: with and without a failed
+        // step on the moved state in between.
+        for warm in [true, false] {
+            let mut thermo = Thermo::default();
+            let mut plain = make();
+            let mut undone = make();
+            for f in [&mut plain, &mut undone] {
+                if warm {
+                    let mut out = Derivatives::zeros(b.n_real);
+                    f.update_aux(&sys, &mut thermo).unwrap();
+                    f.evaluate(&sys, &thermo, &mut out).unwrap();
+                }
+            }
+            let mut saved = Vec::new();
+            undone.begin_step(&mut saved, UndoScope::NextEvaluation);
+            let mut scratch = Derivatives::zeros(b.n_real);
+            undone.update_aux(&sys_moved, &mut thermo).unwrap();
+            undone.evaluate(&sys_moved, &thermo, &mut scratch).unwrap();
+            undone.undo_step(&saved).unwrap();
+            assert_eq!(undone.lagged.bytes(), undone.lagged.bytes_without_spares());
+            let mut results = Vec::new();
+            for f in [&mut plain, &mut undone] {
+                let mut out = Derivatives::zeros(b.n_real);
+                f.update_aux(&sys, &mut thermo).unwrap();
+                f.evaluate(&sys, &thermo, &mut out).unwrap();
+                let mut bits: Vec<u64> = out
+                    .dvdt
+                    .iter()
+                    .flat_map(|v| v.iter().map(|x| x.to_bits()))
+                    .collect();
+                bits.extend(out.dudt.iter().map(|x| x.to_bits()));
+                bits.extend(f.save_state().iter().map(|x| x.to_bits()));
+                results.push(bits);
+            }
+            assert!(
+                results[0] == results[1],
+                "warm = {warm}: the undone step left a trace"
+            );
+        }
     }
 }

@@ -5,7 +5,7 @@
 //! ```text
 //! cargo run --release -p fsisph-runner --example perf_step -- \
 //!     [formulation=sph|psph|fsisph] [dim=2|3] [n=PER_AXIS] [steps=S] [threads=T]
-//!     [scene=fluid|two|solid] [n_per_h=X] [preset=fsisph-hllc|fsisph-paper] [cache|nocache] [linear|nolinear]
+//!     [scene=fluid|two|solid] [n_per_h=X] [skin=FRACTION] [preset=fsisph-hllc|fsisph-paper] [cache|nocache] [linear|nolinear]
 //!     ['options=KEY = VALUE, ...']
 //! ```
 //!
@@ -57,6 +57,8 @@ struct Args {
     linear: Option<bool>,
     /// Extra `[fsisph] options` entries, verbatim.
     options: String,
+    /// `[integrator] skin_fraction`, if given (else the default).
+    skin: Option<f64>,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -72,6 +74,7 @@ fn parse_args() -> Result<Args, String> {
         cache: false,
         linear: None,
         options: String::new(),
+        skin: None,
     };
     let mut cache = None;
     for arg in std::env::args().skip(1) {
@@ -104,9 +107,17 @@ fn parse_args() -> Result<Args, String> {
             "n_per_h" => a.n_per_h = num("expected h/dx > 0")?,
             "preset" => a.preset = v.into(),
             "options" => a.options = v.into(),
+            "skin" => {
+                a.skin = Some(
+                    v.parse::<f64>()
+                        .ok()
+                        .filter(|x| x.is_finite() && *x >= 0.0)
+                        .ok_or_else(|| format!("`skin` = `{v}`: expected a fraction >= 0"))?,
+                )
+            }
             _ => {
                 return Err(format!(
-                    "unknown key `{k}` (allowed: formulation, dim, n, steps, threads, scene, n_per_h, preset, options, cache, nocache, linear, nolinear)"
+                    "unknown key `{k}` (allowed: formulation, dim, n, steps, threads, scene, n_per_h, preset, options, skin, cache, nocache, linear, nolinear)"
                 ));
             }
         }
@@ -150,6 +161,9 @@ fn scene_text(a: &Args) -> String {
         nph = a.n_per_h,
         cache = a.cache,
     );
+    if let Some(skin) = a.skin {
+        let _ = write!(s, "[integrator]\nskin_fraction = {skin:?}\n\n");
+    }
     if a.formulation == "fsisph" {
         let _ = write!(
             s,

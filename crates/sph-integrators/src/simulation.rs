@@ -5,7 +5,7 @@
 use crate::packages::{BodyForce, Inflow, Outflow, ReflectingWall};
 use fsisph_hydro::{
     Derivatives, DtVote, Formulation, GhostMap, HydroError, HydroSystem, Materials, Thermo,
-    evaluate_eos,
+    UndoScope, evaluate_eos,
 };
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -1139,7 +1139,14 @@ where
         let mut base = std::mem::take(&mut self.scratch.base);
         base.copy_from(&self.particles, self.n_real);
         let mut saved_formulation = std::mem::take(&mut self.scratch.formulation_state);
-        self.formulation.begin_step(&mut saved_formulation);
+        // RK2's compatible pass follows its own evaluation, so a failed step need only give
+        // back what the next evaluation reads; leapfrog's first kick repeats the last
+        // evaluation's pair terms before a new evaluation, which needs everything.
+        let scope = match self.config.kind {
+            IntegratorKind::Rk2 => UndoScope::NextEvaluation,
+            IntegratorKind::LeapfrogKdk => UndoScope::Full,
+        };
+        self.formulation.begin_step(&mut saved_formulation, scope);
         let result = match self.config.kind {
             IntegratorKind::Rk2 => self.step_rk2(&mut base, t_stop),
             IntegratorKind::LeapfrogKdk => self.step_kdk(&base, t_stop),
