@@ -26,7 +26,7 @@ pub use config::{
 
 use crate::engine::{Pair, PairCache, PairGeometry, pair_sums};
 use crate::error::HydroError;
-use crate::formulation::{Derivatives, DtVote, Formulation, HydroSystem, Thermo};
+use crate::formulation::{Derivatives, DtVote, Formulation, HydroSystem, Thermo, UndoScope};
 use crate::material::evaluate_eos;
 use crate::smoothing::IdealH;
 use crate::sph::dt_vote_all;
@@ -95,6 +95,29 @@ pub struct Fsisph<const D: usize, K, Q> {
     /// the checkpoint because a compatible pass after a restart may recompute its pairs
     /// before the next evaluation.
     corr: Vec<Tensor<D>>,
+    /// What an RK2 step's undo puts back ([`UndoScope::NextEvaluation`]); leapfrog steps
+    /// use the integrator's copy instead.
+    step_undo: StepUndo,
+}
+
+/// The undo record of a [`UndoScope::NextEvaluation`] step. Its evaluation promotes each
+/// lagged field's last value (`*_next`) by a swap with the copy it retires (`*_lag`); the undo
+/// swaps the promoted values back into `*_next` and empties the lags, which the next
+/// evaluation's promotion refills before anything reads them. Fields with nothing to promote
+/// (an empty `*_next`) are emptied again.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+enum StepUndo {
+    /// No such step in progress: an undo restores the integrator's copy.
+    #[default]
+    Off,
+    /// A step began and nothing has been evaluated yet.
+    Armed,
+    /// The step's evaluation promoted the fields marked (∇v, normals, ∇P, smoothing) of
+    /// `n_real` particles.
+    Promoted { n_real: usize, fields: [bool; 4] },
+    /// A second evaluation, or a last value of another length than the real particles:
+    /// the swap cannot undo it.
+    Lost,
 }
 
 /// FSISPH's strength code is compiled in (cargo feature `strength`, default).
@@ -340,6 +363,7 @@ where
             grad_p_lag: Vec::new(),
             grad_p_next: Vec::new(),
             v_loop: Vec::new(),
+            step_undo: StepUndo::Off,
             multi: false,
             strength: false,
             dt_hint: AtomicU64::new(0f64.to_bits()),
@@ -969,6 +993,80 @@ impl<const D: usize, K: Kernel<D>, Q: ArtificialViscosity<D>> Fsisph<D, K, Q>
 where
     Dim<D>: Dimension<D>,
 {
+    /// Note in the step's undo record which lagged fields the evaluation about to start
+    /// promotes (a field with a last value of the real particles' length).
+    fn record_promotion(&mut self, n_real: usize) {
+        let lens = [
+            self.grad_v_next.len(),
+            self.normal_next.len(),
+            self.grad_p_next.len(),
+            self.smooth_next.len(),
+        ];
+        self.step_undo = match self.step_undo {
+            StepUndo::Armed if lens.iter().all(|&l| l == 0 || l == n_real) => StepUndo::Promoted {
+                n_real,
+                fields: lens.map(|l| l == n_real),
+            },
+            StepUndo::Off => StepUndo::Off,
+            _ => StepUndo::Lost,
+        };
+    }
+
+    /// Undo a [`UndoScope::NextEvaluation`] step (see [`StepUndo`]).
+    fn undo_promotion(&mut self) -> Result<(), HydroError> {
+        fn back<T>(lag: &mut Vec<T>, next: &mut Vec<T>, promoted: bool, n_real: usize) {
+            if promoted {
+                std::mem::swap(lag, next);
+                next.truncate(n_real);
+            } else {
+                next.clear();
+            }
+            lag.clear();
+        }
+        match std::mem::replace(&mut self.step_undo, StepUndo::Off) {
+            StepUndo::Off => unreachable!("checked by the caller"),
+            StepUndo::Armed => {}
+            StepUndo::Promoted { n_real, fields } => {
+                back(
+                    &mut self.grad_v_lag,
+                    &mut self.grad_v_next,
+                    fields[0],
+                    n_real,
+                );
+                back(
+                    &mut self.normal_lag,
+                    &mut self.normal_next,
+                    fields[1],
+                    n_real,
+                );
+                back(
+                    &mut self.grad_p_lag,
+                    &mut self.grad_p_next,
+                    fields[2],
+                    n_real,
+                );
+                back(
+                    &mut self.smooth_lag,
+                    &mut self.smooth_next,
+                    fields[3],
+                    n_real,
+                );
+                // Recomputed by the next evaluation before anything reads them; emptied so
+                // that nothing (a checkpoint) keeps the undone evaluation's values.
+                self.v_loop.clear();
+                self.corr.clear();
+                self.balsara.clear();
+            }
+            StepUndo::Lost => {
+                return Err(HydroError::Undo {
+                    reason: "FSISPH undoes one evaluation per RK2 step and this step made two",
+                });
+            }
+        }
+        self.cache.clear();
+        Ok(())
+    }
+
     /// The lagged fields of the last evaluation (spec §1.2: interface fields lag by one
     /// evaluation; §2.2 for the viscosity's gradient): with `promote`, the last evaluation's
     /// fields become the current copies (at the start of an evaluation); always, the copies
@@ -977,6 +1075,9 @@ where
     fn lagged_fields(&mut self, sys: &HydroSystem<'_, D>, thermo: &Thermo, promote: bool) {
         let n_real = sys.n_real;
         let n = sys.particles.len();
+        if promote {
+            self.record_promotion(n_real);
+        }
         if promote {
             lag_promote(sys, &mut self.grad_v_lag, &mut self.grad_v_next);
         } else {
@@ -1451,8 +1552,36 @@ where
         }
     }
 
+    /// Leapfrog (`Full`): the integrator's copy of the whole state. RK2 (`NextEvaluation`):
+    /// no copy (`saved` stays empty, ~190 B per particle in 2-D and ~350 B in 3-D less); the
+    /// evaluation's promotion is swapped back instead ([`StepUndo`]).
+    fn begin_step(&mut self, saved: &mut Vec<f64>, scope: UndoScope) {
+        match scope {
+            UndoScope::Full => {
+                self.step_undo = StepUndo::Off;
+                self.save_state_into(saved);
+            }
+            UndoScope::NextEvaluation => {
+                if saved.capacity() > 0 {
+                    // A copy of earlier full-scope steps is not needed by this kind.
+                    *saved = Vec::new();
+                }
+                self.step_undo = StepUndo::Armed;
+            }
+        }
+    }
+
+    fn undo_step(&mut self, saved: &[f64]) -> Result<(), HydroError> {
+        if self.step_undo == StepUndo::Off {
+            self.restore_state(saved)
+        } else {
+            self.undo_promotion()
+        }
+    }
+
     fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError> {
         self.cache.clear();
+        self.step_undo = StepUndo::Off;
         if data.is_empty() {
             for v in [&mut self.grad_v_lag, &mut self.grad_v_next] {
                 v.clear();
@@ -1585,6 +1714,92 @@ mod tests {
             ("fsisph-hllc", FsisphConfig::hllc()),
         ] {
             check_against_gather(name, |chunk, cache| run(&b, &config, chunk, cache));
+        }
+    }
+
+    /// An RK2 step (`UndoScope::NextEvaluation`) keeps no copy, and once undone it leaves
+    /// the next evaluation exactly as if it had not been tried: the same derivatives, the
+    /// same compatible du/dt and the same state afterwards, bit for bit, as a formulation
+    /// that never saw it. Both presets (the paper's half-step velocities; the HLLC state with
+    /// the linear correction), two materials so that the normals, smoothing and ∇P fields are
+    /// promoted, after no earlier evaluation (nothing to promote), one, and two (the
+    /// smoothing needs the last normals to be non-zero). A second evaluation in the step is
+    /// refused.
+    #[test]
+    fn a_next_evaluation_undo_gives_the_next_evaluation_its_bits() {
+        let b = Built::new();
+        let sys = b.sys();
+        // The step's state: other velocities (∇v) and densities (normals, smoothing, ∇P).
+        let mut moved = Built::new();
+        moved.p.vel_mut().iter_mut().for_each(|v| *v *= -1.5);
+        for (k, r) in moved.p.rho_mut().iter_mut().enumerate() {
+            *r *= 1.0 + 0.2 * (k as f64).sin();
+        }
+        let sys_moved = moved.sys();
+        let n_real = b.n_real;
+        for (name, config) in [
+            ("fsisph-paper", FsisphConfig::paper()),
+            ("fsisph-hllc", FsisphConfig::hllc()),
+        ] {
+            let make = || {
+                let f = Fsisph::new(KernelKind::WendlandC4, viscosity(), config.clone()).unwrap();
+                f.set_step_hint(1e-3);
+                f
+            };
+            for warm in [0, 1, 2] {
+                let mut thermo = Thermo::default();
+                let (mut plain, mut undone) = (make(), make());
+                for f in [&mut plain, &mut undone] {
+                    for _ in 0..warm {
+                        let mut out = Derivatives::zeros(n_real);
+                        f.update_aux(&sys, &mut thermo).unwrap();
+                        f.evaluate(&sys, &thermo, &mut out).unwrap();
+                    }
+                }
+                let mut saved = vec![1.0; 5];
+                undone.begin_step(&mut saved, UndoScope::NextEvaluation);
+                assert!(saved.is_empty(), "an RK2 step keeps no copy");
+                let mut scratch = Derivatives::zeros(n_real);
+                undone.update_aux(&sys_moved, &mut thermo).unwrap();
+                undone.evaluate(&sys_moved, &thermo, &mut scratch).unwrap();
+                undone.undo_step(&saved).unwrap();
+                let mut results = Vec::new();
+                for f in [&mut plain, &mut undone] {
+                    let mut out = Derivatives::zeros(n_real);
+                    f.update_aux(&sys, &mut thermo).unwrap();
+                    f.evaluate(&sys, &thermo, &mut out).unwrap();
+                    let v_half: Vec<Vector<2>> = (0..b.p.len())
+                        .map(|k| b.p.vel()[k] + out.dvdt[k.min(n_real - 1)] * 1e-3)
+                        .collect();
+                    let mut dudt0 = out.dudt.clone();
+                    dudt0.resize(b.p.len(), 0.0);
+                    b.ghosts.copy_scalar(n_real, &mut dudt0);
+                    let mut du = vec![0.0; n_real];
+                    f.compatible_dudt(&sys, &thermo, &v_half, &dudt0, &mut du);
+                    let mut bits: Vec<u64> = out
+                        .dvdt
+                        .iter()
+                        .flat_map(|v| v.iter().map(|x| x.to_bits()))
+                        .collect();
+                    bits.extend(out.dudt.iter().chain(&du).map(|x| x.to_bits()));
+                    bits.extend(f.save_state().iter().map(|x| x.to_bits()));
+                    results.push(bits);
+                }
+                assert!(
+                    results[0] == results[1],
+                    "{name}, warm = {warm}: the undone step left a trace"
+                );
+            }
+            let mut f = make();
+            let mut thermo = Thermo::default();
+            let mut out = Derivatives::zeros(n_real);
+            f.update_aux(&sys, &mut thermo).unwrap();
+            f.evaluate(&sys, &thermo, &mut out).unwrap();
+            let mut saved = Vec::new();
+            f.begin_step(&mut saved, UndoScope::NextEvaluation);
+            f.evaluate(&sys, &thermo, &mut out).unwrap();
+            f.evaluate(&sys, &thermo, &mut out).unwrap();
+            assert!(matches!(f.undo_step(&saved), Err(HydroError::Undo { .. })));
         }
     }
 
