@@ -431,6 +431,8 @@ fn run(cli: Cli) -> Result<ExitCode, CompareError> {
 }
 
 fn main() -> ExitCode {
+    // Freed per-step arrays go back to the system (docs/performance.md, "allocator").
+    fsisph_runner::release_large_blocks();
     let cli = Cli::parse();
     match run(cli) {
         Ok(code) => code,

@@ -202,6 +202,8 @@ fn report(outcome: RunOutcome) {
 }
 
 fn main() -> ExitCode {
+    // Freed per-step arrays go back to the system (docs/performance.md, "allocator").
+    fsisph_runner::release_large_blocks();
     let cli = Cli::parse();
     let result: Result<(), RunError> = (|| {
         match cli.command {

@@ -238,6 +238,8 @@ fn status_bytes(key: &str) -> Option<usize> {
 }
 
 fn main() {
+    // As the apps do (peak memory is measured with the same allocator setting).
+    fsisph_runner::release_large_blocks();
     let a = match parse_args() {
         Ok(a) => a,
         Err(e) => {

@@ -64,9 +64,12 @@
 //! std::fs::remove_dir_all(&out).unwrap();
 //! ```
 
-#![forbid(unsafe_code)]
+// Denied, not forbidden: one call into the C library (`alloc`, with its safety argument).
+#![deny(unsafe_code)]
 #![deny(missing_docs)]
 
+#[allow(unsafe_code)]
+mod alloc;
 mod build;
 mod diagnostics;
 mod error;
@@ -78,6 +81,7 @@ mod run;
 mod scenes;
 mod setup;
 
+pub use alloc::release_large_blocks;
 pub use build::{
     Sim, build_domain, build_materials, build_particles, build_simulation, build_simulation_with,
     integrator_config, scene_domain,
