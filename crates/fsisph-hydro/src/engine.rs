@@ -854,6 +854,85 @@ pub(crate) mod test_scene {
 
     /// `run(chunk, cache)` (the pair passes of one formulation) for each of [`CASES`] against
     /// `run(1, false)`, the gather, with [`assert_matches`].
+    /// The contract of [`crate::UndoScope::NextEvaluation`] for the formulations `make`
+    /// builds: a step that keeps no copy (`saved` stays empty) and is undone after its
+    /// evaluation on another state (velocities ×−1.5 for ∇v, densities perturbed for the
+    /// pressure-, volume- and normal-dependent fields) leaves the next evaluation, its
+    /// compatible pass and the saved state afterwards exactly (bitwise) as a formulation that
+    /// never tried it, after each count of earlier evaluations in `warmups` (0: nothing to
+    /// promote); a second evaluation in one step is refused with [`HydroError::Undo`].
+    ///
+    /// [`HydroError::Undo`]: crate::HydroError::Undo
+    pub(crate) fn check_next_evaluation_undo<F: Formulation<2>>(
+        label: &str,
+        make: impl Fn() -> F,
+        warmups: &[usize],
+    ) {
+        let b = Built::new();
+        let sys = b.sys();
+        let mut moved = Built::new();
+        moved.p.vel_mut().iter_mut().for_each(|v| *v *= -1.5);
+        for (k, r) in moved.p.rho_mut().iter_mut().enumerate() {
+            *r *= 1.0 + 0.2 * (k as f64).sin();
+        }
+        let sys_moved = moved.sys();
+        let n_real = b.n_real;
+        let evaluate = |f: &mut F, sys: &HydroSystem<'_, 2>, out: &mut Derivatives<2>| {
+            let mut thermo = Thermo::default();
+            f.update_aux(sys, &mut thermo).unwrap();
+            f.evaluate(sys, &thermo, out).unwrap();
+            thermo
+        };
+        for &warm in warmups {
+            let (mut plain, mut undone) = (make(), make());
+            for f in [&mut plain, &mut undone] {
+                for _ in 0..warm {
+                    evaluate(f, &sys, &mut Derivatives::zeros(n_real));
+                }
+            }
+            let mut saved = vec![1.0; 5];
+            undone.begin_step(&mut saved, crate::UndoScope::NextEvaluation);
+            assert!(saved.is_empty(), "{label}: an RK2 step keeps no copy");
+            evaluate(&mut undone, &sys_moved, &mut Derivatives::zeros(n_real));
+            undone.undo_step(&saved).unwrap();
+            let mut results = Vec::new();
+            for f in [&mut plain, &mut undone] {
+                let mut out = Derivatives::zeros(n_real);
+                let thermo = evaluate(f, &sys, &mut out);
+                let v_half: Vec<Vector<2>> = (0..b.p.len())
+                    .map(|k| b.p.vel()[k] + out.dvdt[k.min(n_real - 1)] * 1e-3)
+                    .collect();
+                let mut dudt0 = out.dudt.clone();
+                dudt0.resize(b.p.len(), 0.0);
+                b.ghosts.copy_scalar(n_real, &mut dudt0);
+                let mut du = vec![0.0; n_real];
+                f.compatible_dudt(&sys, &thermo, &v_half, &dudt0, &mut du);
+                let mut bits: Vec<u64> = out
+                    .dvdt
+                    .iter()
+                    .flat_map(|v| v.iter().map(|x| x.to_bits()))
+                    .collect();
+                bits.extend(out.dudt.iter().chain(&du).map(|x| x.to_bits()));
+                bits.extend(f.save_state().iter().map(|x| x.to_bits()));
+                results.push(bits);
+            }
+            assert!(
+                results[0] == results[1],
+                "{label}, {warm} earlier evaluations: the undone step left a trace"
+            );
+        }
+        let mut f = make();
+        evaluate(&mut f, &sys, &mut Derivatives::zeros(n_real));
+        let mut saved = Vec::new();
+        f.begin_step(&mut saved, crate::UndoScope::NextEvaluation);
+        evaluate(&mut f, &sys, &mut Derivatives::zeros(n_real));
+        evaluate(&mut f, &sys, &mut Derivatives::zeros(n_real));
+        assert!(
+            matches!(f.undo_step(&saved), Err(crate::HydroError::Undo { .. })),
+            "{label}: two evaluations in one step must be refused"
+        );
+    }
+
     pub(crate) fn check_against_gather(label: &str, run: impl Fn(usize, bool) -> Passes) {
         let gather = run(1, false);
         for (chunk, cache) in CASES {

@@ -626,7 +626,9 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::test_scene::{Built, Passes, check_against_gather, passes, viscosity};
+    use crate::engine::test_scene::{
+        Built, Passes, check_against_gather, check_next_evaluation_undo, passes, viscosity,
+    };
     use sph_kernels::KernelKind;
 
     fn run(b: &Built, chunk: usize, cache: bool) -> Passes {
@@ -646,6 +648,14 @@ mod tests {
     fn symmetric_passes_equal_the_gather() {
         let b = Built::new();
         check_against_gather("psph", |chunk, cache| run(&b, chunk, cache));
+    }
+
+    /// PSPH's RK2 undo (the shared lagged fields, no spares) leaves the next evaluation its
+    /// bits (`check_next_evaluation_undo`), with and without earlier evaluations.
+    #[test]
+    fn a_next_evaluation_undo_gives_the_next_evaluation_its_bits() {
+        let make = || Psph::new(KernelKind::WendlandC4, viscosity(), PsphConfig::default());
+        check_next_evaluation_undo("psph", make, &[0, 1, 2]);
     }
 
     /// The start-of-step `update_thermo` gives the time-step vote the sound speeds of the

@@ -1062,7 +1062,9 @@ pub fn particle_dt_vote<const D: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::test_scene::{Built, Passes, check_against_gather, passes, viscosity};
+    use crate::engine::test_scene::{
+        Built, Passes, check_against_gather, check_next_evaluation_undo, passes, viscosity,
+    };
     use sph_kernels::KernelKind;
 
     fn run(b: &Built, chunk: usize, cache: bool) -> Passes {
@@ -1134,57 +1136,27 @@ mod tests {
         assert!(matches!(f.undo_step(&saved), Err(HydroError::Undo { .. })));
     }
 
-    /// Under `UndoScope::NextEvaluation` (RK2) an undone step keeps no spare buffers and
-    /// leaves the next evaluation exactly as if the step had not been tried: the same
-    /// derivatives and the same lagged gradient afterwards, bit for bit, as a formulation that
-    /// never saw it (also when the undone evaluation had nothing to promote, the first one).
+    /// Under `UndoScope::NextEvaluation` (RK2) an undone step keeps no copy and leaves the
+    /// next evaluation exactly as if it had not been tried (`check_next_evaluation_undo`),
+    /// also when the undone evaluation had nothing to promote (the first one); and it keeps
+    /// no spare buffers.
     #[test]
     fn a_next_evaluation_undo_gives_the_next_evaluation_its_bits() {
+        let make = || ClassicSph::new(KernelKind::WendlandC4, viscosity(), SphConfig::default());
+        check_next_evaluation_undo("sph", make, &[0, 1, 2]);
         let b = Built::new();
         let sys = b.sys();
-        let mut moved = Built::new();
-        moved.p.vel_mut().iter_mut().for_each(|v| *v *= -1.5);
-        let sys_moved = moved.sys();
-        let config = SphConfig::default();
-        let make = || ClassicSph::new(KernelKind::WendlandC4, viscosity(), config);
-        // One evaluation on `sys` (or none), then `sys` again: with and without a failed
-        // step on the moved state in between.
-        for warm in [true, false] {
-            let mut thermo = Thermo::default();
-            let mut plain = make();
-            let mut undone = make();
-            for f in [&mut plain, &mut undone] {
-                if warm {
-                    let mut out = Derivatives::zeros(b.n_real);
-                    f.update_aux(&sys, &mut thermo).unwrap();
-                    f.evaluate(&sys, &thermo, &mut out).unwrap();
-                }
-            }
+        let mut f = make();
+        let mut thermo = Thermo::default();
+        let mut out = Derivatives::zeros(b.n_real);
+        for _ in 0..2 {
             let mut saved = Vec::new();
-            undone.begin_step(&mut saved, UndoScope::NextEvaluation);
-            let mut scratch = Derivatives::zeros(b.n_real);
-            undone.update_aux(&sys_moved, &mut thermo).unwrap();
-            undone.evaluate(&sys_moved, &thermo, &mut scratch).unwrap();
-            undone.undo_step(&saved).unwrap();
-            assert_eq!(undone.lagged.bytes(), undone.lagged.bytes_without_spares());
-            let mut results = Vec::new();
-            for f in [&mut plain, &mut undone] {
-                let mut out = Derivatives::zeros(b.n_real);
-                f.update_aux(&sys, &mut thermo).unwrap();
-                f.evaluate(&sys, &thermo, &mut out).unwrap();
-                let mut bits: Vec<u64> = out
-                    .dvdt
-                    .iter()
-                    .flat_map(|v| v.iter().map(|x| x.to_bits()))
-                    .collect();
-                bits.extend(out.dudt.iter().map(|x| x.to_bits()));
-                bits.extend(f.save_state().iter().map(|x| x.to_bits()));
-                results.push(bits);
-            }
-            assert!(
-                results[0] == results[1],
-                "warm = {warm}: the undone step left a trace"
-            );
+            f.begin_step(&mut saved, UndoScope::NextEvaluation);
+            f.update_aux(&sys, &mut thermo).unwrap();
+            f.evaluate(&sys, &thermo, &mut out).unwrap();
         }
+        f.undo_step(&[]).unwrap();
+        assert!(f.lagged.bytes() > 0);
+        assert_eq!(f.lagged.bytes(), f.lagged.bytes_without_spares());
     }
 }

@@ -1686,7 +1686,9 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::engine::test_scene::{Built, Passes, check_against_gather, passes, viscosity};
+    use crate::engine::test_scene::{
+        Built, Passes, check_against_gather, check_next_evaluation_undo, passes, viscosity,
+    };
     use sph_kernels::KernelKind;
 
     fn run(b: &Built, config: &FsisphConfig, chunk: usize, cache: bool) -> Passes {
@@ -1718,25 +1720,13 @@ mod tests {
     }
 
     /// An RK2 step (`UndoScope::NextEvaluation`) keeps no copy, and once undone it leaves
-    /// the next evaluation exactly as if it had not been tried: the same derivatives, the
-    /// same compatible du/dt and the same state afterwards, bit for bit, as a formulation
-    /// that never saw it. Both presets (the paper's half-step velocities; the HLLC state with
-    /// the linear correction), two materials so that the normals, smoothing and ∇P fields are
-    /// promoted, after no earlier evaluation (nothing to promote), one, and two (the
-    /// smoothing needs the last normals to be non-zero). A second evaluation in the step is
-    /// refused.
+    /// the next evaluation exactly as if it had not been tried (`check_next_evaluation_undo`).
+    /// Both presets (the paper's half-step velocities; the HLLC state with the linear
+    /// correction), two materials so that the normals, smoothing and ∇P fields are promoted,
+    /// after no earlier evaluation (nothing to promote), one, and two (the smoothing needs
+    /// the last normals to be non-zero).
     #[test]
     fn a_next_evaluation_undo_gives_the_next_evaluation_its_bits() {
-        let b = Built::new();
-        let sys = b.sys();
-        // The step's state: other velocities (∇v) and densities (normals, smoothing, ∇P).
-        let mut moved = Built::new();
-        moved.p.vel_mut().iter_mut().for_each(|v| *v *= -1.5);
-        for (k, r) in moved.p.rho_mut().iter_mut().enumerate() {
-            *r *= 1.0 + 0.2 * (k as f64).sin();
-        }
-        let sys_moved = moved.sys();
-        let n_real = b.n_real;
         for (name, config) in [
             ("fsisph-paper", FsisphConfig::paper()),
             ("fsisph-hllc", FsisphConfig::hllc()),
@@ -1746,60 +1736,7 @@ mod tests {
                 f.set_step_hint(1e-3);
                 f
             };
-            for warm in [0, 1, 2] {
-                let mut thermo = Thermo::default();
-                let (mut plain, mut undone) = (make(), make());
-                for f in [&mut plain, &mut undone] {
-                    for _ in 0..warm {
-                        let mut out = Derivatives::zeros(n_real);
-                        f.update_aux(&sys, &mut thermo).unwrap();
-                        f.evaluate(&sys, &thermo, &mut out).unwrap();
-                    }
-                }
-                let mut saved = vec![1.0; 5];
-                undone.begin_step(&mut saved, UndoScope::NextEvaluation);
-                assert!(saved.is_empty(), "an RK2 step keeps no copy");
-                let mut scratch = Derivatives::zeros(n_real);
-                undone.update_aux(&sys_moved, &mut thermo).unwrap();
-                undone.evaluate(&sys_moved, &thermo, &mut scratch).unwrap();
-                undone.undo_step(&saved).unwrap();
-                let mut results = Vec::new();
-                for f in [&mut plain, &mut undone] {
-                    let mut out = Derivatives::zeros(n_real);
-                    f.update_aux(&sys, &mut thermo).unwrap();
-                    f.evaluate(&sys, &thermo, &mut out).unwrap();
-                    let v_half: Vec<Vector<2>> = (0..b.p.len())
-                        .map(|k| b.p.vel()[k] + out.dvdt[k.min(n_real - 1)] * 1e-3)
-                        .collect();
-                    let mut dudt0 = out.dudt.clone();
-                    dudt0.resize(b.p.len(), 0.0);
-                    b.ghosts.copy_scalar(n_real, &mut dudt0);
-                    let mut du = vec![0.0; n_real];
-                    f.compatible_dudt(&sys, &thermo, &v_half, &dudt0, &mut du);
-                    let mut bits: Vec<u64> = out
-                        .dvdt
-                        .iter()
-                        .flat_map(|v| v.iter().map(|x| x.to_bits()))
-                        .collect();
-                    bits.extend(out.dudt.iter().chain(&du).map(|x| x.to_bits()));
-                    bits.extend(f.save_state().iter().map(|x| x.to_bits()));
-                    results.push(bits);
-                }
-                assert!(
-                    results[0] == results[1],
-                    "{name}, warm = {warm}: the undone step left a trace"
-                );
-            }
-            let mut f = make();
-            let mut thermo = Thermo::default();
-            let mut out = Derivatives::zeros(n_real);
-            f.update_aux(&sys, &mut thermo).unwrap();
-            f.evaluate(&sys, &thermo, &mut out).unwrap();
-            let mut saved = Vec::new();
-            f.begin_step(&mut saved, UndoScope::NextEvaluation);
-            f.evaluate(&sys, &thermo, &mut out).unwrap();
-            f.evaluate(&sys, &thermo, &mut out).unwrap();
-            assert!(matches!(f.undo_step(&saved), Err(HydroError::Undo { .. })));
+            check_next_evaluation_undo(name, make, &[0, 1, 2]);
         }
     }
 
