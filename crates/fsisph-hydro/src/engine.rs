@@ -292,7 +292,7 @@ pub(crate) fn pair_sums<const D: usize, K: Kernel<D>, A: Clone + Send + Sync>(
     zero: A,
     side: impl Fn(&mut A, usize, &Pair<D>) + Sync,
 ) -> Vec<A> {
-    // The loop of `PairCache::evaluate_sym` without a cache (the same chunks, visits and
+    // The loop of `PairCache::evaluate_sym_chunked` without a cache (the same chunks, visits and
     // order of every sum, so the same bits), kept apart so that no test of a cache is left
     // in the summations' pair loop.
     let chunk = if chunk == 0 { SYM_CHUNK } else { chunk };
@@ -446,14 +446,9 @@ impl PairCache {
         }
     }
 
-    /// A *symmetric* evaluation over chunks of [`SYM_CHUNK`] real particles
-    /// ([`PairGeometry::for_each_pair_sym`]): `visit(i, pair, acc_i, acc_j, cache)` for every
-    /// pair within support, with `acc_j = Some(..)` when j is in i's chunk (the pair is then
-    /// visited only from its lower index, and the visit adds j's side too, from
-    /// [`Pair::seen_from_j`]). With `enabled` each visit gets its chunk's buffer to append the
-    /// pair's values to, in visiting order, for [`PairCache::compatible_sym`]. Returns the
-    /// accumulators of the real particles, started from `zero`. Chunks write only their own
-    /// particles and visit rows in index order, so nothing depends on the thread count.
+    /// [`PairCache::evaluate_sym_chunked`] in one piece: the accumulators of all real
+    /// particles at once (what the tests compare pieces and caches with).
+    #[cfg(test)]
     pub fn evaluate_sym<const D: usize, K: Kernel<D>, A: Clone + Send + Sync>(
         &mut self,
         geo: &PairGeometry<'_, D, K>,
@@ -467,11 +462,19 @@ impl PairCache {
         all
     }
 
-    /// As [`PairCache::evaluate_sym`], in consecutive pieces of about `piece` real particles
-    /// (rounded up to whole chunks): each piece's accumulators are handed to
-    /// `sink(first_index, accs)` before the next piece is evaluated, so only one piece's
-    /// accumulators exist at a time (a formulation's can be far larger than its outputs).
-    /// Pairs are symmetric within a chunk only, so the result does not depend on `piece`.
+    /// A *symmetric* evaluation over chunks of [`SYM_CHUNK`] real particles
+    /// ([`PairGeometry::for_each_pair_sym`]): `visit(i, pair, acc_i, acc_j, cache)` for every
+    /// pair within support, with `acc_j = Some(..)` when j is in i's chunk (the pair is then
+    /// visited only from its lower index, and the visit adds j's side too, from
+    /// [`Pair::seen_from_j`]). With `enabled` each visit gets its chunk's buffer to append the
+    /// pair's values to, in visiting order, for [`PairCache::compatible_sym`]. The
+    /// accumulators of the real particles, started from `zero`, come in consecutive pieces of
+    /// about `piece` real particles (rounded up to whole chunks): each piece's accumulators
+    /// are handed to `sink(first_index, accs)` before the next piece is evaluated, so only one
+    /// piece's accumulators exist at a time (a formulation's can be far larger than its
+    /// outputs). Chunks write only their own particles and visit rows in index order, and
+    /// pairs are symmetric within a chunk only, so nothing depends on the thread count or on
+    /// `piece`.
     #[allow(clippy::too_many_arguments)]
     pub fn evaluate_sym_chunked<const D: usize, K: Kernel<D>, A: Clone + Send + Sync>(
         &mut self,
@@ -561,7 +564,7 @@ impl PairCache {
         }
     }
 
-    /// The compatible pass after [`PairCache::evaluate_sym`]: `out[i] = Σ_j term(i, j, values,
+    /// The compatible pass after [`PairCache::evaluate_sym_chunked`]: `out[i] = Σ_j term(i, j, values,
     /// false)` over i's pairs within support, where a pair inside a chunk is visited once and
     /// also gives `out[j] += term(j, i, values, true)` (`values` are always the ones of the
     /// visit from i, so `term` turns them to j's view when its last argument is true). Reads

@@ -470,14 +470,24 @@ where
         crate::engine::fill_inv_h(sys.particles.h(), &mut self.inv_h);
         let geo = PairGeometry::of(sys, &self.kernel).with_inv_h(&self.inv_h);
         let mut cache = std::mem::take(&mut self.cache);
+        // Straight into the copy the next evaluation reads (emptied by the promotion).
+        let mut grad_v = std::mem::take(&mut self.lagged.next);
+        grad_v.clear();
+        grad_v.resize(n_real, Tensor::<D>::zeros());
         let this = &*self;
+        let rho = sys.particles.rho();
         // Both sides of a pair through `side_sums`, so a pair visited once gives j exactly the
         // bits of j's own visit.
         let zero: Acc<D> = (Vector::<D>::zeros(), 0.0, KinAcc::<D>::default());
-        let accs = cache.evaluate_sym(
+        // One piece of accumulators at a time, finished into the outputs before the next
+        // (120 B per particle in 2-D, 208 B in 3-D would otherwise exist for all of them at
+        // the force loop's end; the pairs are symmetric within a chunk only, so the piece
+        // size changes no bit).
+        cache.evaluate_sym_chunked(
             &geo,
             this.config.pair_cache,
             (sys.particles.len(), n_real),
+            crate::fsisph::EVAL_CHUNK,
             zero,
             |i, p, acc_i, acc_j, cache| {
                 let t = this.terms(sys, thermo, i, p);
@@ -490,27 +500,24 @@ where
                     this.side_sums(sys, acc_j, p.j, &pj, &-t.delta, t.coef_j, &-t.v_ij, t.q_j);
                 }
             },
+            |lo, accs| {
+                for (k, (dv, du, _)) in accs.iter().enumerate() {
+                    out.dvdt[lo + k] = *dv;
+                    out.dudt[lo + k] = *du;
+                }
+                finish_kinematics(
+                    sys,
+                    &this.ideal_h,
+                    lo,
+                    &accs,
+                    |a| &a.2,
+                    |i| 1.0 / rho[i],
+                    &mut grad_v,
+                    out,
+                );
+            },
         );
         self.cache = cache;
-        for (i, (dv, du, _)) in accs.iter().enumerate() {
-            out.dvdt[i] = *dv;
-            out.dudt[i] = *du;
-        }
-        let rho = sys.particles.rho();
-        // Straight into the copy the next evaluation reads (emptied by the promotion).
-        let mut grad_v = std::mem::take(&mut self.lagged.next);
-        grad_v.clear();
-        grad_v.resize(n_real, Tensor::<D>::zeros());
-        finish_kinematics(
-            sys,
-            &self.ideal_h,
-            0,
-            &accs,
-            |a| &a.2,
-            |i| 1.0 / rho[i],
-            &mut grad_v,
-            out,
-        );
         self.lagged.next = grad_v;
         crate::fsisph::kinematics::check_derivatives(sys, out)
     }

@@ -215,7 +215,7 @@ impl<const D: usize> PairCore<D> {
 /// at ~0.5 KB per accumulator in 3-D about 16 MB in flight, against 0.5 GB at 1e6
 /// particles if all existed at once; large enough that a chunk's parallel loop amortises
 /// its fork and join.
-const EVAL_CHUNK: usize = 1 << 15;
+pub(crate) const EVAL_CHUNK: usize = 1 << 15;
 
 #[derive(Clone, Copy)]
 struct Acc<const D: usize> {
@@ -1300,7 +1300,7 @@ where
         let have_m = m_tilde.is_some();
         // One side's sums of a pair, seen from `me` (`p` and `core` seen from `me`): one
         // expression for both sides, so a pair visited once gives j exactly the bits of j's
-        // own visit (engine::PairCache::evaluate_sym). With the cache, the visit from i also
+        // own visit (engine::PairCache::evaluate_sym_chunked). With the cache, the visit from i also
         // keeps what the compatible pass needs of both sides (`compatible_values`).
         // The loop is instantiated twice (`FULL` true / false, see `full_physics`).
         macro_rules! visit {
