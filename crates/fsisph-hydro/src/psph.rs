@@ -479,15 +479,15 @@ where
         // Both sides of a pair through `side_sums`, so a pair visited once gives j exactly the
         // bits of j's own visit.
         let zero: Acc<D> = (Vector::<D>::zeros(), 0.0, KinAcc::<D>::default());
-        // One piece of accumulators at a time, finished into the outputs before the next
-        // (120 B per particle in 2-D, 208 B in 3-D would otherwise exist for all of them at
-        // the force loop's end; the pairs are symmetric within a chunk only, so the piece
-        // size changes no bit).
+        // One piece of accumulators at a time (`eval_piece`), finished into the outputs
+        // before the next (120 B per particle in 2-D, 208 B in 3-D would otherwise exist for
+        // all of them at the force loop's end; the pairs are symmetric within a chunk only, so
+        // the piece size changes no bit).
         cache.evaluate_sym_chunked(
             &geo,
             this.config.pair_cache,
             (sys.particles.len(), n_real),
-            crate::fsisph::EVAL_CHUNK,
+            crate::fsisph::eval_piece(),
             zero,
             |i, p, acc_i, acc_j, cache| {
                 let t = this.terms(sys, thermo, i, p);

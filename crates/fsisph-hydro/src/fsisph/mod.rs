@@ -211,11 +211,15 @@ impl<const D: usize> PairCore<D> {
     }
 }
 
-/// Particles per chunk of the force loop's accumulators (`PairCache::evaluate_sym_chunked`):
-/// at ~0.5 KB per accumulator in 3-D about 16 MB in flight, against 0.5 GB at 1e6
-/// particles if all existed at once; large enough that a chunk's parallel loop amortises
-/// its fork and join.
-pub(crate) const EVAL_CHUNK: usize = 1 << 15;
+/// Real particles per piece of the force loop's accumulators
+/// (`PairCache::evaluate_sym_chunked`): four symmetric chunks per thread, at least eight, so
+/// every thread has work in each piece while only ~4 chunks' accumulators per thread exist at
+/// a time (2 threads: 8 192 particles, ~2.5 MB of FSISPH's in 2-D, against 0.3 GB at 10⁶ if
+/// all existed at once). The pairs are symmetric within a chunk only, so the piece size (and
+/// with it the thread count) changes no result.
+pub(crate) fn eval_piece() -> usize {
+    crate::engine::SYM_CHUNK * (4 * rayon::current_num_threads()).max(8)
+}
 
 #[derive(Clone, Copy)]
 struct Acc<const D: usize> {
@@ -1423,13 +1427,21 @@ where
         let pc = this.config.pair_cache;
         let zero = Acc::<D>::default();
         if full {
-            cache.evaluate_sym_chunked(&geo, pc, (n, n_real), EVAL_CHUNK, zero, visit!(true), sink);
+            cache.evaluate_sym_chunked(
+                &geo,
+                pc,
+                (n, n_real),
+                eval_piece(),
+                zero,
+                visit!(true),
+                sink,
+            );
         } else {
             cache.evaluate_sym_chunked(
                 &geo,
                 pc,
                 (n, n_real),
-                EVAL_CHUNK,
+                eval_piece(),
                 zero,
                 visit!(false),
                 sink,
