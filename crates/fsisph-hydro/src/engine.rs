@@ -324,6 +324,16 @@ pub(crate) fn pair_sums<const D: usize, K: Kernel<D>, A: Clone + Send + Sync>(
 /// does (docs/performance.md, 2026-12-19); 10⁴ particles still make 10 tasks.
 pub(crate) const SYM_CHUNK: usize = 1024;
 
+/// Real particles per piece of PSPH's and FSISPH's force-loop accumulators
+/// ([`PairCache::evaluate_sym_chunked`]): four symmetric chunks per thread, at least eight,
+/// so every thread has work in each piece while only ~4 chunks' accumulators per thread exist
+/// at a time (2 threads: 8 192 particles, ~2.5 MB of FSISPH's in 2-D, against 0.3 GB at 10⁶
+/// if all existed at once). The pairs are symmetric within a chunk only, so the piece size
+/// (and with it the thread count) changes no result.
+pub(crate) fn eval_piece() -> usize {
+    SYM_CHUNK * (4 * rayon::current_num_threads()).max(8)
+}
+
 /// Bound the spare capacity of a pair-cache block once it is filled: at most 1/16 of its
 /// length. A block grows by doubling while it is filled the first time, which left up to
 /// half of it unused for the whole run (measured: FSISPH's blocks held 2 048 B per particle

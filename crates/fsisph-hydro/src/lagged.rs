@@ -81,12 +81,10 @@ where
             + 8 * (self.balsara.capacity() + self.balsara_spare.capacity() + self.copy.capacity())
     }
 
-    /// [`Lagged::bytes`] less the spare buffers (none are held after `NextEvaluation` steps).
+    /// Whether spare buffers are held (none after `NextEvaluation` steps).
     #[cfg(test)]
-    pub(crate) fn bytes_without_spares(&self) -> usize {
-        let t = std::mem::size_of::<Tensor<D>>();
-        t * (self.lag.capacity() + self.next.capacity())
-            + 8 * (self.balsara.capacity() + self.copy.capacity())
+    pub(crate) fn holds_spares(&self) -> bool {
+        self.spare.capacity() > 0 || self.balsara_spare.capacity() > 0
     }
 
     /// Forget any step in progress (after a restore or a particle change the spares no longer
@@ -104,8 +102,9 @@ where
     }
 
     /// A step begins: the evaluation keeps what it retires (`Full`), or only what puts
-    /// `next` back (`NextEvaluation`).
-    pub(crate) fn begin_step(&mut self, scope: UndoScope) {
+    /// `next` back (`NextEvaluation`); either way the integrator's copy `saved` stays empty.
+    pub(crate) fn begin_step(&mut self, saved: &mut Vec<f64>, scope: UndoScope) {
+        saved.clear();
         if self.copy.capacity() > 0 {
             // A copy from an earlier step is not needed any more; give its memory back.
             self.copy = Vec::new();

@@ -487,7 +487,7 @@ where
             &geo,
             this.config.pair_cache,
             (sys.particles.len(), n_real),
-            crate::fsisph::eval_piece(),
+            crate::engine::eval_piece(),
             zero,
             |i, p, acc_i, acc_j, cache| {
                 let t = this.terms(sys, thermo, i, p);
@@ -597,8 +597,7 @@ where
     /// it retires ([`Lagged`]; with [`UndoScope::NextEvaluation`] only what puts the last
     /// gradient back), so `saved` stays empty.
     fn begin_step(&mut self, saved: &mut Vec<f64>, scope: UndoScope) {
-        saved.clear();
-        self.lagged.begin_step(scope);
+        self.lagged.begin_step(saved, scope);
     }
 
     fn undo_step(&mut self, saved: &[f64]) -> Result<(), HydroError> {

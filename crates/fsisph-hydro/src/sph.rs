@@ -913,8 +913,7 @@ where
     /// gradient back), so `saved` stays empty (72 B per particle less in 2-D than the
     /// integrator's copy; a full-scope step keeps 40 B of spares here, an RK2 step none).
     fn begin_step(&mut self, saved: &mut Vec<f64>, scope: UndoScope) {
-        saved.clear();
-        self.lagged.begin_step(scope);
+        self.lagged.begin_step(saved, scope);
     }
 
     fn undo_step(&mut self, saved: &[f64]) -> Result<(), HydroError> {
@@ -1157,6 +1156,6 @@ mod tests {
         }
         f.undo_step(&[]).unwrap();
         assert!(f.lagged.bytes() > 0);
-        assert_eq!(f.lagged.bytes(), f.lagged.bytes_without_spares());
+        assert!(!f.lagged.holds_spares(), "an RK2 step keeps no spares");
     }
 }

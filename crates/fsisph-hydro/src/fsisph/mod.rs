@@ -211,16 +211,6 @@ impl<const D: usize> PairCore<D> {
     }
 }
 
-/// Real particles per piece of the force loop's accumulators
-/// (`PairCache::evaluate_sym_chunked`): four symmetric chunks per thread, at least eight, so
-/// every thread has work in each piece while only ~4 chunks' accumulators per thread exist at
-/// a time (2 threads: 8 192 particles, ~2.5 MB of FSISPH's in 2-D, against 0.3 GB at 10⁶ if
-/// all existed at once). The pairs are symmetric within a chunk only, so the piece size (and
-/// with it the thread count) changes no result.
-pub(crate) fn eval_piece() -> usize {
-    crate::engine::SYM_CHUNK * (4 * rayon::current_num_threads()).max(8)
-}
-
 #[derive(Clone, Copy)]
 struct Acc<const D: usize> {
     dv: Vector<D>,
@@ -1016,8 +1006,9 @@ where
         };
     }
 
-    /// Undo a [`UndoScope::NextEvaluation`] step (see [`StepUndo`]).
-    fn undo_promotion(&mut self) -> Result<(), HydroError> {
+    /// Undo a [`UndoScope::NextEvaluation`] step (see [`StepUndo`]); outside one (`Off`),
+    /// restore the integrator's copy `saved`.
+    fn undo_promotion(&mut self, saved: &[f64]) -> Result<(), HydroError> {
         fn back<T>(lag: &mut Vec<T>, next: &mut Vec<T>, promoted: bool, n_real: usize) {
             if promoted {
                 std::mem::swap(lag, next);
@@ -1028,7 +1019,7 @@ where
             lag.clear();
         }
         match std::mem::replace(&mut self.step_undo, StepUndo::Off) {
-            StepUndo::Off => unreachable!("checked by the caller"),
+            StepUndo::Off => return self.restore_state(saved),
             StepUndo::Armed => {}
             StepUndo::Promoted { n_real, fields } => {
                 back(
@@ -1081,8 +1072,6 @@ where
         let n = sys.particles.len();
         if promote {
             self.record_promotion(n_real);
-        }
-        if promote {
             lag_promote(sys, &mut self.grad_v_lag, &mut self.grad_v_next);
         } else {
             self.grad_v_lag.resize(n, Tensor::<D>::zeros());
@@ -1304,8 +1293,8 @@ where
         let have_m = m_tilde.is_some();
         // One side's sums of a pair, seen from `me` (`p` and `core` seen from `me`): one
         // expression for both sides, so a pair visited once gives j exactly the bits of j's
-        // own visit (engine::PairCache::evaluate_sym_chunked). With the cache, the visit from i also
-        // keeps what the compatible pass needs of both sides (`compatible_values`).
+        // own visit (engine::PairCache::evaluate_sym_chunked). With the cache, the visit from
+        // i also keeps what the compatible pass needs of both sides (`compatible_values`).
         // The loop is instantiated twice (`FULL` true / false, see `full_physics`).
         macro_rules! visit {
             ($full:literal) => {{
@@ -1424,7 +1413,7 @@ where
                 }));
             }
         };
-        let (pc, piece) = (this.config.pair_cache, eval_piece());
+        let (pc, piece) = (this.config.pair_cache, crate::engine::eval_piece());
         let zero = Acc::<D>::default();
         // The interface and strength paths compiled in (`full`) or out of the pair visit.
         if full {
@@ -1569,11 +1558,7 @@ where
     }
 
     fn undo_step(&mut self, saved: &[f64]) -> Result<(), HydroError> {
-        if self.step_undo == StepUndo::Off {
-            self.restore_state(saved)
-        } else {
-            self.undo_promotion()
-        }
+        self.undo_promotion(saved)
     }
 
     fn restore_state(&mut self, data: &[f64]) -> Result<(), HydroError> {
