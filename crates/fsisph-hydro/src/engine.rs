@@ -282,7 +282,7 @@ pub fn par_fill<T: Send, F: Fn(usize) -> T + Sync + Send>(out: &mut [T], f: F) {
 
 /// Per-particle sums over the pairs within support, `side(acc_i, i, pair seen from i)` for each,
 /// in a symmetric pass without a cache (chunks of `chunk` real particles, 0 for
-/// [`SYM_CHUNK`]): a pair inside a chunk is visited once and also gives j
+/// [`sym_chunk`]): a pair inside a chunk is visited once and also gives j
 /// `side(acc_j, j, pair seen from j)` ([`Pair::seen_from_j`]). What the summations (density,
 /// grad-h, P̄, the correction matrices) share.
 pub(crate) fn pair_sums<const D: usize, K: Kernel<D>, A: Clone + Send + Sync>(
@@ -295,7 +295,7 @@ pub(crate) fn pair_sums<const D: usize, K: Kernel<D>, A: Clone + Send + Sync>(
     // The loop of `PairCache::evaluate_sym_chunked` without a cache (the same chunks, visits and
     // order of every sum, so the same bits), kept apart so that no test of a cache is left
     // in the summations' pair loop.
-    let chunk = if chunk == 0 { SYM_CHUNK } else { chunk };
+    let chunk = chunk_or_auto(chunk, shape.1);
     let mut accs = vec![zero; shape.1];
     accs.par_chunks_mut(chunk).enumerate().for_each(|(b, acc)| {
         let lo = b * chunk;
@@ -316,22 +316,56 @@ pub(crate) fn pair_sums<const D: usize, K: Kernel<D>, A: Clone + Send + Sync>(
     accs
 }
 
-/// Real particles per chunk of a symmetric pair pass ([`PairGeometry::for_each_near_sym`]).
-/// Fixed (never derived from the thread count), so results do not depend on it. Pairs inside
-/// a chunk are computed once and pairs across its boundary once from each side. On a 256²
-/// lattice at ~50 neighbours in the builder's tiled Morton order, 90 % of the row entries
-/// within support lie inside their chunk, so a pass computes 55 % of the pair terms a gather
-/// does (docs/performance.md, 2026-12-19); 10⁴ particles still make 10 tasks.
+/// Fewest real particles per chunk of a symmetric pair pass ([`PairGeometry::for_each_near_sym`]),
+/// the chunk of every system below 64 Ki particles ([`sym_chunk`]).
 pub(crate) const SYM_CHUNK: usize = 1024;
 
+/// Largest chunk [`sym_chunk`] picks.
+const SYM_CHUNK_MAX: usize = 4096;
+
+/// Fewest chunks [`sym_chunk`] cuts a system into once its chunks are larger than
+/// [`SYM_CHUNK`].
+const SYM_CHUNKS_MIN: usize = 32;
+
+/// Real particles per chunk of a symmetric pair pass over `n_real` real particles. Pairs
+/// inside a chunk are computed once and pairs across its boundary once from each side, so
+/// larger chunks compute fewer pair terms (and the pair caches hold fewer pairs twice); more
+/// chunks keep more threads busy. The largest power of two from 1024 to 4096 that still cuts
+/// the system into at least 32 chunks: 1024 below 65 536 real particles, 2048 below 131 072,
+/// 4096 from there (32 chunks share out evenly over up to 16 threads, 2 each). A function
+/// of the particle count only, never of the thread count, so results do not depend on the
+/// threads (a system whose particle count crosses a threshold sums its pairs in another
+/// order from then on, as a function of its state, so a restart still repeats it).
+///
+/// In the builder's tiled Morton order a chunk of 1024 is one 32² tile in 2-D and two 8³
+/// tiles in 3-D, 4096 a 2 × 2 block of tiles (64²) and a 16³ cube. Measured
+/// (docs/performance.md, 2026-12-21): 4096 against 1024 computes 2.6 % fewer instructions
+/// per 2-D classic-SPH particle-step and 4–5 % fewer in 3-D for all three formulations, and
+/// FSISPH's 3-D pair cache holds 5 % less.
+pub(crate) fn sym_chunk(n_real: usize) -> usize {
+    let mut chunk = SYM_CHUNK;
+    while chunk < SYM_CHUNK_MAX && n_real >= 2 * chunk * SYM_CHUNKS_MIN {
+        chunk *= 2;
+    }
+    chunk
+}
+
+/// `chunk`, or [`sym_chunk`] of `n_real` where it is 0 (the default; tests set other sizes,
+/// 1 turning a symmetric pass into a gather).
+pub(crate) fn chunk_or_auto(chunk: usize, n_real: usize) -> usize {
+    if chunk == 0 { sym_chunk(n_real) } else { chunk }
+}
+
 /// Real particles per piece of PSPH's and FSISPH's force-loop accumulators
-/// ([`PairCache::evaluate_sym_chunked`]): four symmetric chunks per thread, at least eight,
-/// so every thread has work in each piece while only ~4 chunks' accumulators per thread exist
-/// at a time (2 threads: 8 192 particles, ~2.5 MB of FSISPH's in 2-D, against 0.3 GB at 10⁶
-/// if all existed at once). The pairs are symmetric within a chunk only, so the piece size
-/// (and with it the thread count) changes no result.
-pub(crate) fn eval_piece() -> usize {
-    SYM_CHUNK * (4 * rayon::current_num_threads()).max(8)
+/// ([`PairCache::evaluate_sym_chunked`]) with chunks of `chunk`: two chunks per thread, at
+/// least eight chunks, so every thread has work in each piece (a piece ends with all
+/// threads waiting for its slowest chunk: one chunk per thread was 15–50 % slower for PSPH at
+/// 2 threads) while only a few chunks' accumulators per thread exist at a time (2 threads,
+/// 256²: 8 × 2048 particles, ~5 MB of FSISPH's in 2-D, against 0.3 GB at 10⁶ if all existed
+/// at once). The pairs are symmetric within a chunk only, so the piece size (and with it
+/// the thread count) changes no result.
+pub(crate) fn eval_piece(chunk: usize) -> usize {
+    chunk * (2 * rayon::current_num_threads()).max(8)
 }
 
 /// Bound the spare capacity of a pair-cache block once it is filled: at most 1/16 of its
@@ -403,8 +437,8 @@ pub(crate) struct PairCache {
     index: Vec<PairIndex>,
     /// [`state_key`] of the positions and smoothing lengths the evaluation saw.
     key: u64,
-    /// Real particles per chunk of the symmetric passes; 0 means [`SYM_CHUNK`] (tests set
-    /// other sizes, 1 turning a symmetric pass into a gather).
+    /// Real particles per chunk of the symmetric passes; 0 means [`sym_chunk`] of the real
+    /// particles (tests set other sizes, 1 turning a symmetric pass into a gather).
     pub(crate) chunk: usize,
     /// Blocks of compatible passes that had to recompute (no valid cache), since creation.
     recomputed: std::sync::atomic::AtomicUsize,
@@ -447,13 +481,9 @@ impl PairCache {
             + self.index.capacity() * std::mem::size_of::<PairIndex>()
     }
 
-    /// Real particles per chunk of the symmetric passes.
-    fn sym_chunk(&self) -> usize {
-        if self.chunk == 0 {
-            SYM_CHUNK
-        } else {
-            self.chunk
-        }
+    /// Real particles per chunk of the symmetric passes over `n_real` real particles.
+    fn sym_chunk(&self, n_real: usize) -> usize {
+        chunk_or_auto(self.chunk, n_real)
     }
 
     /// [`PairCache::evaluate_sym_chunked`] in one piece: the accumulators of all real
@@ -468,21 +498,22 @@ impl PairCache {
         visit: impl Fn(usize, &Pair<D>, &mut A, Option<&mut A>, Option<&mut Vec<f64>>) + Sync,
     ) -> Vec<A> {
         let mut all = Vec::new();
-        self.evaluate_sym_chunked(geo, enabled, shape, shape.1, zero, visit, |_, v| all = v);
+        let one = Some(shape.1);
+        self.evaluate_sym_chunked(geo, enabled, shape, one, zero, visit, |_, v| all = v);
         all
     }
 
-    /// A *symmetric* evaluation over chunks of [`SYM_CHUNK`] real particles
+    /// A *symmetric* evaluation over chunks of [`sym_chunk`] real particles
     /// ([`PairGeometry::for_each_pair_sym`]): `visit(i, pair, acc_i, acc_j, cache)` for every
     /// pair within support, with `acc_j = Some(..)` when j is in i's chunk (the pair is then
     /// visited only from its lower index, and the visit adds j's side too, from
     /// [`Pair::seen_from_j`]). With `enabled` each visit gets its chunk's buffer to append the
     /// pair's values to, in visiting order, for [`PairCache::compatible_sym`]. The
     /// accumulators of the real particles, started from `zero`, come in consecutive pieces of
-    /// about `piece` real particles (rounded up to whole chunks): each piece's accumulators
-    /// are handed to `sink(first_index, accs)` before the next piece is evaluated, so only one
-    /// piece's accumulators exist at a time (a formulation's can be far larger than its
-    /// outputs). Chunks write only their own particles and visit rows in index order, and
+    /// about `piece` real particles (rounded up to whole chunks; `None` for [`eval_piece`]):
+    /// each piece's accumulators are handed to `sink(first_index, accs)` before the next piece
+    /// is evaluated, so only one piece's accumulators exist at a time (a formulation's can be
+    /// far larger than its outputs). Chunks write only their own particles and visit rows in index order, and
     /// pairs are symmetric within a chunk only, so nothing depends on the thread count or on
     /// `piece`.
     #[allow(clippy::too_many_arguments)]
@@ -491,12 +522,13 @@ impl PairCache {
         geo: &PairGeometry<'_, D, K>,
         enabled: bool,
         (n, n_real): (usize, usize),
-        piece: usize,
+        piece: Option<usize>,
         zero: A,
         visit: impl Fn(usize, &Pair<D>, &mut A, Option<&mut A>, Option<&mut Vec<f64>>) + Sync,
         mut sink: impl FnMut(usize, Vec<A>),
     ) {
-        let chunk = self.sym_chunk();
+        let chunk = self.sym_chunk(n_real);
+        let piece = piece.unwrap_or_else(|| eval_piece(chunk));
         let piece = piece.div_ceil(chunk).max(1) * chunk;
         // The pair index stores j as u32: with more particles (ghosts included) there is no
         // index, and the compatible pass walks the rows instead.
@@ -590,7 +622,7 @@ impl PairCache {
         pieces: impl Fn(usize, &Pair<D>, &mut Vec<f64>) + Sync,
         term: impl Fn(usize, usize, &[f64], bool) -> f64 + Sync,
     ) {
-        let chunk = self.sym_chunk();
+        let chunk = self.sym_chunk(n_real);
         // The cache is read only for the positions and smoothing lengths it was filled from
         // (the formulation contract; the key makes a broken contract a recomputation, not a
         // wrong answer).
@@ -614,11 +646,12 @@ impl PairCache {
                 });
             }
         };
+        let chunk_len = chunk;
         out[..n_real]
             .par_chunks_mut(chunk)
             .enumerate()
             .for_each(|(b, chunk)| {
-                let lo = b * self.sym_chunk();
+                let lo = b * chunk_len;
                 if !valid {
                     slow(lo, chunk);
                     return;
@@ -802,7 +835,7 @@ pub(crate) mod test_scene {
     }
 
     /// (chunk size, pair cache) of the symmetric runs each test compares with the gather
-    /// (chunk size 1); 0 is the default chunk ([`super::SYM_CHUNK`]).
+    /// (chunk size 1); 0 is the default chunk ([`super::sym_chunk`]).
     pub(crate) const CASES: [(usize, bool); 4] = [(7, false), (100, true), (0, false), (0, true)];
 
     /// Everything the pair passes produce: the second evaluation's outputs (the first one
@@ -1067,7 +1100,7 @@ mod tests {
                 cache.compatible_sym(&geo, (n, n_real), 2, &mut out, pieces, term);
                 assert_eq!(
                     cache.recomputed_blocks(),
-                    n_real.div_ceil(cache.sym_chunk()),
+                    n_real.div_ceil(cache.sym_chunk(n_real)),
                     "chunk {chunk}"
                 );
                 let want = recompute(&cache, &sys);
@@ -1078,6 +1111,38 @@ mod tests {
                 );
             }
             b.p.fields_mut().pos[k][0] = x0;
+        }
+    }
+
+    /// The chunk is a function of the real-particle count alone (1024 below 65 536, then
+    /// doubling while at least 32 chunks remain, at most 4096); an explicit chunk is kept; a
+    /// force-loop piece is whole chunks, at least eight and two per thread.
+    #[test]
+    fn chunks_are_a_function_of_the_particle_count() {
+        for (n, want) in [
+            (0, 1024),
+            (1, 1024),
+            (65_535, 1024),
+            (65_536, 2048),
+            (131_071, 2048),
+            (131_072, 4096),
+            (1_000_000, 4096),
+            (1 << 30, 4096),
+        ] {
+            assert_eq!(sym_chunk(n), want, "{n} particles");
+            assert_eq!(chunk_or_auto(0, n), want);
+            assert_eq!(chunk_or_auto(7, n), 7);
+        }
+        for threads in [1, 2, 5, 16] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            for chunk in [1024, 2048, 4096] {
+                let piece = pool.install(|| eval_piece(chunk));
+                assert_eq!(piece % chunk, 0, "{threads} threads, chunk {chunk}");
+                assert!(piece / chunk >= 8 && piece / chunk >= 2 * threads);
+            }
         }
     }
 
@@ -1127,10 +1192,18 @@ mod tests {
                     ..PairCache::default()
                 };
                 let mut got = Vec::new();
-                c.evaluate_sym_chunked(&geo, true, (n, n_real), piece, zero, visit, |lo, v| {
-                    assert_eq!(lo, got.len(), "pieces arrive in order");
-                    got.extend(v);
-                });
+                c.evaluate_sym_chunked(
+                    &geo,
+                    true,
+                    (n, n_real),
+                    Some(piece),
+                    zero,
+                    visit,
+                    |lo, v| {
+                        assert_eq!(lo, got.len(), "pieces arrive in order");
+                        got.extend(v);
+                    },
+                );
                 assert!(got == all, "chunk {chunk}, piece {piece}");
                 assert_eq!(c.shape, whole.shape);
                 assert_eq!(c.blocks, whole.blocks, "chunk {chunk}, piece {piece}");

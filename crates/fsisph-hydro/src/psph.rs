@@ -487,7 +487,7 @@ where
             &geo,
             this.config.pair_cache,
             (sys.particles.len(), n_real),
-            crate::engine::eval_piece(),
+            None,
             zero,
             |i, p, acc_i, acc_j, cache| {
                 let t = this.terms(sys, thermo, i, p);

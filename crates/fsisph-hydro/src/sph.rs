@@ -103,8 +103,9 @@ pub struct ClassicSph<const D: usize, K, Q> {
     /// The pair scalars s_ij (Δ_ij = s_ij r_ij) of the last evaluation, for the compatible
     /// energy pass; see [`PairCache`].
     cache: PairCache,
-    /// Real particles per chunk of the symmetric force and compatible passes
-    /// ([`crate::engine::SYM_CHUNK`]; smaller in tests, to put many pairs across chunks).
+    /// Real particles per chunk of the symmetric passes; 0 (the default) for
+    /// [`crate::engine::sym_chunk`] of the real particles (tests set small ones, to put many
+    /// pairs across chunks).
     chunk: usize,
 }
 
@@ -280,7 +281,7 @@ where
             scratch: Fields::default(),
             scratch_is_eval: false,
             cache: PairCache::default(),
-            chunk: crate::engine::SYM_CHUNK,
+            chunk: 0,
         }
     }
 
@@ -308,6 +309,11 @@ where
         8 * (self.omega.capacity() + self.scratch.inv_h.capacity() + self.scratch.p_coef.capacity())
             + self.lagged.bytes()
             + self.cache.bytes()
+    }
+
+    /// Real particles per chunk of the symmetric passes over `n_real` real particles.
+    fn chunk(&self, n_real: usize) -> usize {
+        crate::engine::chunk_or_auto(self.chunk, n_real)
     }
 
     fn geometry<'a>(&'a self, sys: &HydroSystem<'a, D>) -> PairGeometry<'a, D, K> {
@@ -644,7 +650,7 @@ where
         if use_cache {
             cache
                 .blocks
-                .resize_with(n_real.div_ceil(self.chunk), Vec::new);
+                .resize_with(n_real.div_ceil(self.chunk(n_real)), Vec::new);
         } else {
             cache.blocks = Vec::new();
         }
@@ -653,7 +659,7 @@ where
             if use_cache {
                 0
             } else {
-                n_real.div_ceil(self.chunk)
+                n_real.div_ceil(self.chunk(n_real))
             },
             Vec::new,
         );
@@ -691,7 +697,7 @@ where
             xsph: Vector::<D>::zeros(),
             xsph_w: 0.0,
         };
-        let chunk = self.chunk;
+        let chunk = self.chunk(n_real);
         // Accumulators for one chunk at a time per rayon job (not one per particle).
         out_blocks(out, &mut grad_v, chunk)
             .into_par_iter()
@@ -806,7 +812,7 @@ where
         let mass = sys.particles.mass();
         let n_real = sys.n_real;
         let cached = self.cache.shape == Some((sys.particles.len(), n_real))
-            && self.cache.blocks.len() == n_real.div_ceil(self.chunk);
+            && self.cache.blocks.len() == n_real.div_ceil(self.chunk(n_real));
         // Without the cache (after a restore, or after particles were added or removed)
         // the pair scalars are recomputed with the evaluation's own function from the same
         // state, which gives the same bits.
@@ -830,11 +836,12 @@ where
         } else {
             Some(local.as_ref().unwrap_or(&self.scratch))
         };
+        let chunk_len = self.chunk(n_real);
         out[..n_real]
-            .par_chunks_mut(self.chunk)
+            .par_chunks_mut(chunk_len)
             .enumerate()
             .for_each(|(b, chunk)| {
-                let i0 = b * self.chunk;
+                let i0 = b * chunk_len;
                 let slow = |chunk: &mut [f64], fields: &Fields| {
                     let f = self.inputs(sys, thermo, fields);
                     Self::compatible_block(&geo, mass, v_half, dudt0, i0, chunk, |i, j, r, r2| {

@@ -1413,7 +1413,8 @@ where
                 }));
             }
         };
-        let (pc, piece) = (this.config.pair_cache, crate::engine::eval_piece());
+        // Pieces of the default size (`engine::eval_piece`).
+        let (pc, piece) = (this.config.pair_cache, None);
         let zero = Acc::<D>::default();
         // The interface and strength paths compiled in (`full`) or out of the pair visit.
         if full {

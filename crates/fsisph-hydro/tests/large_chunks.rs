@@ -1,0 +1,103 @@
+//! Systems of 65 536 real particles and more get larger symmetric chunks (2048 particles
+//! from 65 536, 4096 from 131 072; the sizes themselves are checked by the unit test
+//! `engine::tests::chunks_are_a_function_of_the_particle_count`), and the force-loop pieces
+//! hold whole chunks of them. This runs all three formulations on a 256² box (chunks of 2048)
+//! at 1 and 3 threads: the states are bitwise the same, so the chunk size follows the particle
+//! count and not the thread count, and the compatible update still conserves total energy to
+//! round-off. (Below 65 536 particles, every other test of the workspace runs with chunks of
+//! 1024, as before.)
+
+mod fsisph_support;
+use fsisph_support::*;
+use sph_core::{MaterialId, ParticleInit, Particles, Vector};
+use sph_integrators::{IntegratorConfig, Simulation};
+use sph_neighbors::{CellList, Domain};
+
+/// A periodic 256² box of gas (two materials, so FSISPH's interface terms run), jittered,
+/// with a shearing and compressing velocity field.
+fn scene(form: Form) -> Sim<2> {
+    let mut materials = Materials::new();
+    materials.add("light", gas(1.4)).unwrap();
+    materials.add("dense", gas(1.4)).unwrap();
+    let n = 256;
+    let dx = 1.0 / n as f64;
+    let tau = std::f64::consts::TAU;
+    let mut p = Particles::<2>::new();
+    for b in 0..n {
+        for a in 0..n {
+            let jit = 0.1 * dx * (((a * 7 + b * 13) % 11) as f64 / 11.0 - 0.5);
+            let x = Vector::<2>::new((a as f64 + 0.5) * dx + jit, (b as f64 + 0.5) * dx - jit);
+            let dense = (x.y - 0.5).abs() < 0.25;
+            let rho = if dense { 2.0 } else { 1.0 };
+            p.push(ParticleInit {
+                pos: x,
+                vel: Vector::<2>::new(
+                    0.2 * (tau * x.y).sin() + 0.1 * (tau * x.x).cos(),
+                    0.2 * (tau * x.x).sin(),
+                ),
+                mass: rho * dx * dx,
+                rho,
+                u: 1.0 / (0.4 * rho),
+                h: 1.5 * dx,
+                material: MaterialId(dense as u16),
+            });
+        }
+    }
+    let domain = Domain::periodic(Vector::<2>::zeros(), Vector::<2>::new(1.0, 1.0));
+    let f = AnyForm::new(form, 1.5, viscosity(1.5));
+    Simulation::new(
+        p,
+        materials,
+        domain,
+        f,
+        CellList::default(),
+        IntegratorConfig::default(),
+    )
+    .unwrap()
+}
+
+fn bits(sim: &Sim<2>) -> Vec<u64> {
+    let p = sim.particles();
+    let mut out = vec![sim.time().to_bits()];
+    for i in 0..sim.n_real() {
+        out.extend(p.pos()[i].iter().map(|x| x.to_bits()));
+        out.extend(p.vel()[i].iter().map(|x| x.to_bits()));
+        out.extend([p.rho()[i].to_bits(), p.u()[i].to_bits(), p.h()[i].to_bits()]);
+    }
+    out
+}
+
+#[test]
+fn large_chunks_give_the_same_bits_at_any_thread_count() {
+    for form in [Form::Sph, Form::Psph, Form::FsisphHllc] {
+        let mut states = Vec::new();
+        for threads in [1, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut sim = scene(form);
+            assert_eq!(sim.n_real(), 65_536);
+            let (e0, e1) = pool.install(|| {
+                sim.initialize().unwrap();
+                let e0 = sim.total_energy();
+                for _ in 0..2 {
+                    sim.step(f64::INFINITY).unwrap();
+                }
+                (e0, sim.total_energy())
+            });
+            // Compatible energy: exact up to the round-off of 65 536 terms per sum.
+            assert!(
+                ((e1 - e0) / e0).abs() < 1e-12,
+                "{}: energy {e0} -> {e1}",
+                form.label()
+            );
+            states.push(bits(&sim));
+        }
+        assert!(
+            states[0] == states[1],
+            "{}: 1 and 3 threads differ",
+            form.label()
+        );
+    }
+}
