@@ -7,7 +7,7 @@
 mod fsisph_support;
 use fsisph_hydro::{DensityUpdate, EnergyPartition, FsisphConfig};
 use fsisph_support::*;
-use sph_core::{MaterialId, ParticleInit, Particles, Vector};
+use sph_core::Vector;
 use sph_integrators::{IntegratorConfig, IntegratorKind, Simulation};
 use sph_neighbors::{CellList, Domain};
 use std::sync::Arc;
@@ -21,35 +21,21 @@ fn scene(config: FsisphConfig, kind: IntegratorKind) -> Sim<2> {
     let mut liquid = Material::fluid(Arc::new(sph_eos::StiffenedGas::new(4.4, 1.0).unwrap()));
     liquid.density = DensityUpdate::Continuity;
     materials.add("liquid", liquid).unwrap();
-    let n = 16;
-    let dx = 1.0 / n as f64;
     let tau = std::f64::consts::TAU;
-    let mut p = Particles::<2>::new();
-    for b in 0..n {
-        for a in 0..n {
-            let jit = 0.1 * dx * (((a * 7 + b * 13) % 11) as f64 / 11.0 - 0.5);
-            let x = Vector::<2>::new((a as f64 + 0.5) * dx + jit, (b as f64 + 0.5) * dx - jit);
-            let inside = (x - Vector::<2>::new(0.5, 0.5)).norm() < 0.3;
-            let rho = if inside { 20.0 } else { 1.0 };
-            let u = if inside {
-                (1.0 + 4.4) / (3.4 * rho)
-            } else {
-                1.0 / (0.4 * rho)
-            };
-            p.push(ParticleInit {
-                pos: x,
-                vel: Vector::<2>::new(
-                    0.2 * (tau * x.y).sin() + 0.1 * (tau * x.x).cos(),
-                    0.2 * (tau * x.x).sin(),
-                ),
-                mass: rho * dx * dx,
-                rho,
-                u,
-                h: 3.0 * dx,
-                material: MaterialId(inside as u16),
-            });
-        }
-    }
+    let p = jittered_box(16, 3.0, |x| {
+        let inside = (x - Vector::<2>::new(0.5, 0.5)).norm() < 0.3;
+        let rho = if inside { 20.0 } else { 1.0 };
+        let u = if inside {
+            (1.0 + 4.4) / (3.4 * rho)
+        } else {
+            1.0 / (0.4 * rho)
+        };
+        let vel = Vector::<2>::new(
+            0.2 * (tau * x.y).sin() + 0.1 * (tau * x.x).cos(),
+            0.2 * (tau * x.x).sin(),
+        );
+        (vel, rho, u, inside as u16)
+    });
     let domain = Domain::periodic(Vector::<2>::zeros(), Vector::<2>::new(1.0, 1.0));
     let mut config = config;
     config.smoothing.n_per_h = 3.0;
@@ -59,17 +45,6 @@ fn scene(config: FsisphConfig, kind: IntegratorKind) -> Sim<2> {
         ..IntegratorConfig::default()
     };
     Simulation::new(p, materials, domain, f, CellList::default(), ic).unwrap()
-}
-
-fn bits(sim: &Sim<2>) -> Vec<u64> {
-    let p = sim.particles();
-    let mut out = vec![sim.time().to_bits()];
-    for i in 0..sim.n_real() {
-        out.extend(p.pos()[i].iter().map(|x| x.to_bits()));
-        out.extend(p.vel()[i].iter().map(|x| x.to_bits()));
-        out.extend([p.rho()[i].to_bits(), p.u()[i].to_bits(), p.h()[i].to_bits()]);
-    }
-    out
 }
 
 fn run(sim: &mut Sim<2>, steps: usize) {
@@ -127,7 +102,7 @@ fn check(name: &str, make: impl Fn(bool, IntegratorKind) -> Sim<2>, min_bytes: u
                 run(&mut with, 10);
             });
             assert!(
-                bits(&with) == bits(&reference),
+                state_bits(&with) == state_bits(&reference),
                 "{name}, {kind:?}, {threads} threads"
             );
             let (bytes, recomputed) = cache_stats(&with);
@@ -144,7 +119,10 @@ fn check(name: &str, make: impl Fn(bool, IntegratorKind) -> Sim<2>, min_bytes: u
         resumed.restore(particles, state).unwrap();
         run(&mut first, 4);
         run(&mut resumed, 4);
-        assert!(bits(&first) == bits(&resumed), "{name}, {kind:?}: restart");
+        assert!(
+            state_bits(&first) == state_bits(&resumed),
+            "{name}, {kind:?}: restart"
+        );
     }
 }
 
@@ -192,27 +170,13 @@ fn psph_scene(cache: bool, kind: IntegratorKind) -> Sim<2> {
     let mut materials = Materials::new();
     materials.add("light", gas(1.4)).unwrap();
     materials.add("heavy", gas(5.0 / 3.0)).unwrap();
-    let n = 16;
-    let dx = 1.0 / n as f64;
     let tau = std::f64::consts::TAU;
-    let mut p = Particles::<2>::new();
-    for b in 0..n {
-        for a in 0..n {
-            let jit = 0.1 * dx * (((a * 7 + b * 13) % 11) as f64 / 11.0 - 0.5);
-            let x = Vector::<2>::new((a as f64 + 0.5) * dx + jit, (b as f64 + 0.5) * dx - jit);
-            let inside = (x.y - 0.5).abs() < 0.25;
-            let (rho, gm1) = if inside { (4.0, 2.0 / 3.0) } else { (1.0, 0.4) };
-            p.push(ParticleInit {
-                pos: x,
-                vel: Vector::<2>::new(0.3 * (tau * x.y).sin(), 0.2 * (tau * x.x).sin()),
-                mass: rho * dx * dx,
-                rho,
-                u: 1.0 / (gm1 * rho),
-                h: 3.0 * dx,
-                material: MaterialId(inside as u16),
-            });
-        }
-    }
+    let p = jittered_box(16, 3.0, |x| {
+        let inside = (x.y - 0.5).abs() < 0.25;
+        let (rho, gm1) = if inside { (4.0, 2.0 / 3.0) } else { (1.0, 0.4) };
+        let vel = Vector::<2>::new(0.3 * (tau * x.y).sin(), 0.2 * (tau * x.x).sin());
+        (vel, rho, 1.0 / (gm1 * rho), inside as u16)
+    });
     let domain = Domain::periodic(Vector::<2>::zeros(), Vector::<2>::new(1.0, 1.0));
     let mut c = fsisph_hydro::PsphConfig {
         pair_cache: cache,

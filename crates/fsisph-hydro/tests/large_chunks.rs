@@ -9,7 +9,7 @@
 
 mod fsisph_support;
 use fsisph_support::*;
-use sph_core::{MaterialId, ParticleInit, Particles, Vector};
+use sph_core::Vector;
 use sph_integrators::{IntegratorConfig, Simulation};
 use sph_neighbors::{CellList, Domain};
 
@@ -19,30 +19,16 @@ fn scene(form: Form) -> Sim<2> {
     let mut materials = Materials::new();
     materials.add("light", gas(1.4)).unwrap();
     materials.add("dense", gas(1.4)).unwrap();
-    let n = 256;
-    let dx = 1.0 / n as f64;
     let tau = std::f64::consts::TAU;
-    let mut p = Particles::<2>::new();
-    for b in 0..n {
-        for a in 0..n {
-            let jit = 0.1 * dx * (((a * 7 + b * 13) % 11) as f64 / 11.0 - 0.5);
-            let x = Vector::<2>::new((a as f64 + 0.5) * dx + jit, (b as f64 + 0.5) * dx - jit);
-            let dense = (x.y - 0.5).abs() < 0.25;
-            let rho = if dense { 2.0 } else { 1.0 };
-            p.push(ParticleInit {
-                pos: x,
-                vel: Vector::<2>::new(
-                    0.2 * (tau * x.y).sin() + 0.1 * (tau * x.x).cos(),
-                    0.2 * (tau * x.x).sin(),
-                ),
-                mass: rho * dx * dx,
-                rho,
-                u: 1.0 / (0.4 * rho),
-                h: 1.5 * dx,
-                material: MaterialId(dense as u16),
-            });
-        }
-    }
+    let p = jittered_box(256, 1.5, |x| {
+        let dense = (x.y - 0.5).abs() < 0.25;
+        let rho = if dense { 2.0 } else { 1.0 };
+        let vel = Vector::<2>::new(
+            0.2 * (tau * x.y).sin() + 0.1 * (tau * x.x).cos(),
+            0.2 * (tau * x.x).sin(),
+        );
+        (vel, rho, 1.0 / (0.4 * rho), dense as u16)
+    });
     let domain = Domain::periodic(Vector::<2>::zeros(), Vector::<2>::new(1.0, 1.0));
     let f = AnyForm::new(form, 1.5, viscosity(1.5));
     Simulation::new(
@@ -54,17 +40,6 @@ fn scene(form: Form) -> Sim<2> {
         IntegratorConfig::default(),
     )
     .unwrap()
-}
-
-fn bits(sim: &Sim<2>) -> Vec<u64> {
-    let p = sim.particles();
-    let mut out = vec![sim.time().to_bits()];
-    for i in 0..sim.n_real() {
-        out.extend(p.pos()[i].iter().map(|x| x.to_bits()));
-        out.extend(p.vel()[i].iter().map(|x| x.to_bits()));
-        out.extend([p.rho()[i].to_bits(), p.u()[i].to_bits(), p.h()[i].to_bits()]);
-    }
-    out
 }
 
 #[test]
@@ -92,7 +67,7 @@ fn large_chunks_give_the_same_bits_at_any_thread_count() {
                 "{}: energy {e0} -> {e1}",
                 form.label()
             );
-            states.push(bits(&sim));
+            states.push(state_bits(&sim));
         }
         assert!(
             states[0] == states[1],

@@ -383,3 +383,44 @@ pub fn uniform_centred(seed: u64) -> impl FnMut() -> f64 {
         ((state >> 11) as f64) / ((1u64 << 53) as f64) - 0.5
     }
 }
+
+/// A jittered n² lattice on the periodic unit box (each particle moved by up to ±5 % of a
+/// spacing, in a fixed pattern), h = `h_per_dx` spacings; `at(x)` gives a particle's
+/// (velocity, density, specific energy, material), its mass is ρ dx².
+pub fn jittered_box(
+    n: usize,
+    h_per_dx: f64,
+    at: impl Fn(Vector<2>) -> (Vector<2>, f64, f64, u16),
+) -> Particles<2> {
+    let dx = 1.0 / n as f64;
+    let mut p = Particles::<2>::new();
+    for b in 0..n {
+        for a in 0..n {
+            let jit = 0.1 * dx * (((a * 7 + b * 13) % 11) as f64 / 11.0 - 0.5);
+            let x = Vector::<2>::new((a as f64 + 0.5) * dx + jit, (b as f64 + 0.5) * dx - jit);
+            let (vel, rho, u, material) = at(x);
+            p.push(ParticleInit {
+                pos: x,
+                vel,
+                mass: rho * dx * dx,
+                rho,
+                u,
+                h: h_per_dx * dx,
+                material: MaterialId(material),
+            });
+        }
+    }
+    p
+}
+
+/// The state of the real particles and the time, as bits (for bitwise comparisons).
+pub fn state_bits(sim: &Sim<2>) -> Vec<u64> {
+    let p = sim.particles();
+    let mut out = vec![sim.time().to_bits()];
+    for i in 0..sim.n_real() {
+        out.extend(p.pos()[i].iter().map(|x| x.to_bits()));
+        out.extend(p.vel()[i].iter().map(|x| x.to_bits()));
+        out.extend([p.rho()[i].to_bits(), p.u()[i].to_bits(), p.h()[i].to_bits()]);
+    }
+    out
+}
