@@ -102,7 +102,7 @@ fn check(name: &str, make: impl Fn(bool, IntegratorKind) -> Sim<2>, min_bytes: u
                 run(&mut with, 10);
             });
             assert!(
-                state_bits(&with) == state_bits(&reference),
+                with.state_bits() == reference.state_bits(),
                 "{name}, {kind:?}, {threads} threads"
             );
             let (bytes, recomputed) = cache_stats(&with);
@@ -120,7 +120,7 @@ fn check(name: &str, make: impl Fn(bool, IntegratorKind) -> Sim<2>, min_bytes: u
         run(&mut first, 4);
         run(&mut resumed, 4);
         assert!(
-            state_bits(&first) == state_bits(&resumed),
+            first.state_bits() == resumed.state_bits(),
             "{name}, {kind:?}: restart"
         );
     }

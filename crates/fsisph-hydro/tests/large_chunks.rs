@@ -67,7 +67,7 @@ fn large_chunks_give_the_same_bits_at_any_thread_count() {
                 "{}: energy {e0} -> {e1}",
                 form.label()
             );
-            states.push(state_bits(&sim));
+            states.push(sim.state_bits());
         }
         assert!(
             states[0] == states[1],

@@ -658,6 +658,20 @@ where
         &self.particles
     }
 
+    /// The time and the real particles' positions, velocities, densities, specific energies
+    /// and smoothing lengths as bits: two runs are bitwise the same exactly when these are
+    /// equal (what the determinism and restart checks compare).
+    pub fn state_bits(&self) -> Vec<u64> {
+        let p = &self.particles;
+        let mut out = vec![self.state.time.to_bits()];
+        for i in 0..self.n_real {
+            out.extend(p.pos()[i].iter().map(|x| x.to_bits()));
+            out.extend(p.vel()[i].iter().map(|x| x.to_bits()));
+            out.extend([p.rho()[i].to_bits(), p.u()[i].to_bits(), p.h()[i].to_bits()]);
+        }
+        out
+    }
+
     /// The real particles only (a copy without ghosts).
     pub fn real_particles(&self) -> Particles<D> {
         let mut p = self.particles.clone();
@@ -1663,17 +1677,6 @@ mod tests {
         Simulation::new(p, materials, domain, sph, CellList::default(), config).unwrap()
     }
 
-    fn bits(sim: &Sim) -> Vec<u64> {
-        let p = sim.particles();
-        let mut out = vec![sim.time().to_bits()];
-        for i in 0..sim.n_real() {
-            out.extend(p.pos()[i].iter().map(|x| x.to_bits()));
-            out.extend(p.vel()[i].iter().map(|x| x.to_bits()));
-            out.extend([p.rho()[i].to_bits(), p.u()[i].to_bits(), p.h()[i].to_bits()]);
-        }
-        out
-    }
-
     fn run(sim: &mut Sim, steps: usize) {
         for _ in 0..steps {
             sim.step(f64::INFINITY).unwrap();
@@ -1695,7 +1698,7 @@ mod tests {
                 let mut cached = scene(kind, true);
                 pool.install(|| run(&mut cached, 12));
                 assert!(
-                    bits(&cached) == bits(&reference),
+                    cached.state_bits() == reference.state_bits(),
                     "{kind:?}, {threads} threads"
                 );
             }
@@ -1714,7 +1717,7 @@ mod tests {
             resumed.restore(particles, state).unwrap();
             run(&mut first, 5);
             run(&mut resumed, 5);
-            assert!(bits(&first) == bits(&resumed), "{kind:?}");
+            assert!(first.state_bits() == resumed.state_bits(), "{kind:?}");
         }
     }
 
@@ -1728,7 +1731,7 @@ mod tests {
             let mut twin = scene(kind, true);
             run(&mut sim, 3);
             run(&mut twin, 3);
-            let before = bits(&sim);
+            let before = sim.state_bits();
             sim.config.dt_min = 1e9;
             let err = sim.step(f64::INFINITY).unwrap_err();
             assert!(
@@ -1736,13 +1739,16 @@ mod tests {
                 "{err}"
             );
             assert!(
-                bits(&sim) == before,
+                sim.state_bits() == before,
                 "{kind:?}: state changed by a failed step"
             );
             sim.config.dt_min = 0.0;
             run(&mut sim, 3);
             run(&mut twin, 3);
-            assert!(bits(&sim) == bits(&twin), "{kind:?}: continuation differs");
+            assert!(
+                sim.state_bits() == twin.state_bits(),
+                "{kind:?}: continuation differs"
+            );
         }
     }
 

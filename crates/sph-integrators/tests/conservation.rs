@@ -140,20 +140,6 @@ fn energy_and_momentum_are_conserved_leapfrog() {
     check_conservation(IntegratorKind::LeapfrogKdk);
 }
 
-fn state_bits(sim: &Sim) -> Vec<u64> {
-    let p = sim.real_particles();
-    let mut out = Vec::new();
-    for i in 0..p.len() {
-        out.extend(p.pos()[i].iter().map(|x| x.to_bits()));
-        out.extend(p.vel()[i].iter().map(|x| x.to_bits()));
-        out.push(p.rho()[i].to_bits());
-        out.push(p.u()[i].to_bits());
-        out.push(p.h()[i].to_bits());
-    }
-    out.push(sim.time().to_bits());
-    out
-}
-
 const FORMULATIONS: [&str; 4] = ["sph", "psph", "fsisph-hllc", "fsisph-paper"];
 
 #[test]
@@ -168,7 +154,7 @@ fn results_do_not_depend_on_the_thread_count() {
                 pool.install(|| {
                     let mut sim = periodic_scene_with(12, kind, form);
                     run_steps(&mut sim, 40);
-                    state_bits(&sim)
+                    sim.state_bits()
                 })
             };
             let one = run(1);
@@ -192,8 +178,8 @@ fn a_restarted_run_equals_the_uninterrupted_one() {
             resumed.restore(particles, state).unwrap();
             run_steps(&mut resumed, 23);
             assert_eq!(
-                state_bits(&full),
-                state_bits(&resumed),
+                full.state_bits(),
+                resumed.state_bits(),
                 "{form} {kind:?}: restart differs"
             );
             assert_eq!(full.steps(), resumed.steps());

@@ -323,18 +323,9 @@ fn rejected_steps_undo_as_a_copy_would<F: Formulation<1>, G: Formulation<1>>(
             swap.retried_steps()
         );
         assert_eq!(swap.retried_steps(), copy.retried_steps(), "{kind:?}");
-        let (a, b) = (swap.real_particles(), copy.real_particles());
-        let bits = |p: &Particles<1>| -> Vec<u64> {
-            p.pos()
-                .iter()
-                .chain(p.vel())
-                .map(|v| v.x)
-                .chain(p.u().iter().copied())
-                .chain(p.rho().iter().copied())
-                .chain(p.h().iter().copied())
-                .map(f64::to_bits)
-                .collect()
-        };
-        assert!(bits(&a) == bits(&b), "{kind:?}: the two undos diverged");
+        assert!(
+            swap.state_bits() == copy.state_bits(),
+            "{kind:?}: the two undos diverged"
+        );
     }
 }

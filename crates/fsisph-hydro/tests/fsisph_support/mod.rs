@@ -412,15 +412,3 @@ pub fn jittered_box(
     }
     p
 }
-
-/// The state of the real particles and the time, as bits (for bitwise comparisons).
-pub fn state_bits(sim: &Sim<2>) -> Vec<u64> {
-    let p = sim.particles();
-    let mut out = vec![sim.time().to_bits()];
-    for i in 0..sim.n_real() {
-        out.extend(p.pos()[i].iter().map(|x| x.to_bits()));
-        out.extend(p.vel()[i].iter().map(|x| x.to_bits()));
-        out.extend([p.rho()[i].to_bits(), p.u()[i].to_bits(), p.h()[i].to_bits()]);
-    }
-    out
-}
