@@ -341,7 +341,8 @@ const SYM_CHUNKS_MIN: usize = 32;
 /// tiles in 3-D, 4096 a 2 × 2 block of tiles (64²) and a 16³ cube. Measured
 /// (docs/performance.md, 2026-12-21): 4096 against 1024 computes 2.6 % fewer instructions
 /// per 2-D classic-SPH particle-step and 4–5 % fewer in 3-D for all three formulations, and
-/// FSISPH's 3-D pair cache holds 5 % less.
+/// the arrays per particle at 52³ (mostly the pair caches, which hold fewer pairs twice) are
+/// 2.2 / 4.2 / 4.9 % smaller for SPH / PSPH / FSISPH.
 pub(crate) fn sym_chunk(n_real: usize) -> usize {
     let mut chunk = SYM_CHUNK;
     while chunk < SYM_CHUNK_MAX && n_real >= 2 * chunk * SYM_CHUNKS_MIN {
@@ -361,8 +362,8 @@ pub(crate) fn chunk_or_auto(chunk: usize, n_real: usize) -> usize {
 /// least eight chunks, so every thread has work in each piece (a piece ends with all
 /// threads waiting for its slowest chunk: one chunk per thread was 15–50 % slower for PSPH at
 /// 2 threads) while only a few chunks' accumulators per thread exist at a time (2 threads,
-/// 256²: 8 × 2048 particles, ~5 MB of FSISPH's in 2-D, against 0.3 GB at 10⁶ if all existed
-/// at once). The pairs are symmetric within a chunk only, so the piece size (and with it
+/// 256²: 8 × 2048 particles, ~5 MB of FSISPH's ~300 B accumulators in 2-D, against 0.3 GB
+/// at 10⁶ if all existed at once). The pairs are symmetric within a chunk only, so the piece size (and with it
 /// the thread count) changes no result.
 pub(crate) fn eval_piece(chunk: usize) -> usize {
     chunk * (2 * rayon::current_num_threads()).max(8)

@@ -1413,14 +1413,13 @@ where
                 }));
             }
         };
-        // Pieces of the default size (`engine::eval_piece`).
-        let (pc, piece) = (this.config.pair_cache, None);
+        let pc = this.config.pair_cache;
         let zero = Acc::<D>::default();
         // The interface and strength paths compiled in (`full`) or out of the pair visit.
         if full {
-            cache.evaluate_sym_chunked(&geo, pc, (n, n_real), piece, zero, visit!(true), sink);
+            cache.evaluate_sym_chunked(&geo, pc, (n, n_real), None, zero, visit!(true), sink);
         } else {
-            cache.evaluate_sym_chunked(&geo, pc, (n, n_real), piece, zero, visit!(false), sink);
+            cache.evaluate_sym_chunked(&geo, pc, (n, n_real), None, zero, visit!(false), sink);
         }
         self.cache = cache;
         self.interface_pairs.store(n_iface, Ordering::Relaxed);
