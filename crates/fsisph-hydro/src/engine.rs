@@ -296,24 +296,45 @@ pub(crate) fn pair_sums<const D: usize, K: Kernel<D>, A: Clone + Send + Sync>(
     // order of every sum, so the same bits), kept apart so that no test of a cache is left
     // in the summations' pair loop.
     let chunk = chunk_or_auto(chunk, shape.1);
-    let mut accs = vec![zero; shape.1];
+    let mut accs = vec![zero.clone(); shape.1];
     accs.par_chunks_mut(chunk).enumerate().for_each(|(b, acc)| {
         let lo = b * chunk;
         let hi = lo + acc.len();
+        let mut own = zero.clone();
         for i in lo..hi {
-            geo.for_each_pair_sym(i, lo, hi, |p, both| {
-                if both {
-                    // j > i inside the chunk: two disjoint accumulators.
-                    let (a, b) = acc.split_at_mut(p.j - lo);
-                    side(&mut a[i - lo], i, p);
-                    side(&mut b[0], p.j, &p.seen_from_j(i));
-                } else {
-                    side(&mut acc[i - lo], i, p);
-                }
+            // i's accumulator is taken out of the chunk's array for its row (see
+            // `with_own_row`): the same additions in the same order.
+            with_own_row(acc, i - lo, &mut own, |own, acc| {
+                geo.for_each_pair_sym(i, lo, hi, |p, both| {
+                    side(own, i, p);
+                    if both {
+                        // j > i inside the chunk.
+                        side(&mut acc[p.j - lo], p.j, &p.seen_from_j(i));
+                    }
+                });
             });
         }
     });
     accs
+}
+
+/// Run `row(own, acc)` with particle `k`'s accumulator moved out of `acc` into `own` (a spare
+/// swapped in and back), so that a row's own sums are a local the compiler can keep in
+/// registers, not a slot of the array that j's sums are written to on every pair (a store
+/// and a reload per pair, and a store-to-load dependency from one pair to the next). The row
+/// writes only to entries above `k` (j > i inside the chunk), so `own` starts from exactly
+/// what the earlier rows added to k and receives k's own terms in the same order: the same
+/// bits as adding into the array (measured: docs/performance.md, 2026-12-21).
+#[inline(always)]
+pub(crate) fn with_own_row<A>(
+    acc: &mut [A],
+    k: usize,
+    own: &mut A,
+    row: impl FnOnce(&mut A, &mut [A]),
+) {
+    std::mem::swap(own, &mut acc[k]);
+    row(own, acc);
+    std::mem::swap(own, &mut acc[k]);
 }
 
 /// Fewest real particles per chunk of a symmetric pair pass ([`PairGeometry::for_each_near_sym`]),
