@@ -691,15 +691,21 @@ impl PairCache {
                     let mut k = 0;
                     for (i, &end) in (lo..hi).zip(&x.row_end) {
                         let end = end as usize;
+                        // i's running sum in a local for its row: a pair inside the chunk
+                        // has j > i, so the row writes only to later entries, and the local
+                        // starts from what the earlier rows gave i (the same bits as adding
+                        // into the array, without a store and reload per pair).
+                        let mut du_i = chunk[i - lo];
                         while k < end {
                             let j = x.js[k] as usize;
                             let e = &pairs[k * stride..(k + 1) * stride];
-                            chunk[i - lo] += term(i, j, e, false);
+                            du_i += term(i, j, e, false);
                             if (lo..hi).contains(&j) {
                                 chunk[j - lo] += term(j, i, e, true);
                             }
                             k += 1;
                         }
+                        chunk[i - lo] = du_i;
                     }
                     return;
                 }
