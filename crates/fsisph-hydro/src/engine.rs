@@ -326,12 +326,7 @@ pub(crate) fn pair_sums<const D: usize, K: Kernel<D>, A: Clone + Send + Sync>(
 /// what the earlier rows added to k and receives k's own terms in the same order: the same
 /// bits as adding into the array (measured: docs/performance.md, 2026-12-21).
 #[inline(always)]
-pub(crate) fn with_own_row<A>(
-    acc: &mut [A],
-    k: usize,
-    own: &mut A,
-    row: impl FnOnce(&mut A, &mut [A]),
-) {
+fn with_own_row<A>(acc: &mut [A], k: usize, own: &mut A, row: impl FnOnce(&mut A, &mut [A])) {
     std::mem::swap(own, &mut acc[k]);
     row(own, acc);
     std::mem::swap(own, &mut acc[k]);
