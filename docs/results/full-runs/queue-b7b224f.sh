@@ -6,6 +6,9 @@
 #           rerun showed it needs (integrator.step_retries = 10; the PSPH run without them
 #           stopped at t = 6.607 twice);
 #   lane B: the shock-water column at 50 rings per radius for FSISPH from t = 0.
+# Lane A stalled (2026-12-22 01:29 UTC): at t = 7.685 (1.57 tau_KH, step ~2100) the retries cut
+# dt from 3.97e-3 to 2.7e-17 within ~50 steps without getting past the rejected state; it was
+# stopped by hand and is not resumed any more (docs/results/README.md, eighteenth session).
 # One thread each, lowest priority, checkpoints every 10 minutes. Rerun this script in a later
 # session on the same out/ to continue (each run resumes from its checkpoint):
 #   setsid nohup docs/results/full-runs/queue-b7b224f.sh > /dev/null 2>&1 &
@@ -30,6 +33,5 @@ lane_b() {
     echo "water column fsisph rc=$? $(date)" >> out/full/queue-b7b224f.log
   fi
 }
-lane_a &
 lane_b &
 wait
