@@ -92,10 +92,7 @@ fn check(name: &str, make: impl Fn(bool, IntegratorKind) -> Sim<2>, min_bytes: u
             "{name}, {kind:?}: energy"
         );
         for threads in [1, 2] {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
+            let pool = pool(threads);
             let mut with = make(true, kind);
             pool.install(|| {
                 with.initialize().unwrap();

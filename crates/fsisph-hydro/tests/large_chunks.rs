@@ -50,10 +50,7 @@ fn large_chunks_give_the_same_bits_at_any_thread_count() {
             let label = format!("{} at {side}²", form.label());
             let mut states = Vec::new();
             for threads in [1, 3] {
-                let pool = rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
-                    .build()
-                    .unwrap();
+                let pool = pool(threads);
                 let mut sim = scene(form, side);
                 assert_eq!(sim.n_real(), n_real);
                 let (e0, e1) = pool.install(|| {

@@ -412,3 +412,11 @@ pub fn jittered_box(
     }
     p
 }
+
+/// A rayon pool of `threads` threads, for the thread-count determinism checks.
+pub fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+}
